@@ -1,0 +1,1 @@
+"""heronav.bench (see DESIGN in docs/architecture.md)."""

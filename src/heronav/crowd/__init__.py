@@ -1,0 +1,1 @@
+"""Pedestrian dynamics: ORCA kernels, Nash responsibility."""

@@ -1,0 +1,1 @@
+"""heronav.envs (see DESIGN in docs/architecture.md)."""

@@ -1,0 +1,1 @@
+"""heronav.geometry (see DESIGN in docs/architecture.md)."""

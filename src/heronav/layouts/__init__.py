@@ -1,0 +1,1 @@
+"""heronav.layouts (see DESIGN in docs/architecture.md)."""

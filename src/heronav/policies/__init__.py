@@ -1,0 +1,1 @@
+"""heronav.policies (see DESIGN in docs/architecture.md)."""

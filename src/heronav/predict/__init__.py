@@ -1,0 +1,1 @@
+"""heronav.predict (see DESIGN in docs/architecture.md)."""

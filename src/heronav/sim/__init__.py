@@ -1,0 +1,1 @@
+"""heronav.sim (see DESIGN in docs/architecture.md)."""

@@ -1,0 +1,1 @@
+"""heronav.train (see DESIGN in docs/architecture.md)."""
