@@ -1,0 +1,276 @@
+"""ORCA half-planes: obstacle lines (full responsibility) and agent lines (the Nash split).
+
+Follows RVO2's ``Agent::computeNewVelocity`` branch for branch (``notes/orca.md`` sections 3.5
+and 3.6). The only responsibility is the factor on ``u`` in :func:`agent_line`: RVO2 uses 0.5;
+HERO-Sim uses ``alpha(i, j)`` with ``alpha(i, j) + alpha(j, i) = 1`` (paper section 4.3, Eq. 3-4).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from heronav.crowd._vec import det
+
+RVO_EPSILON = 1e-5
+
+
+@njit(cache=True)
+def obstacle_lines(
+    px, py, vx, vy, radius, tau_o, neigh, n_neigh, point, nxt, prv, udir, convex, qx, qy, dx, dy
+):
+    """Append the obstacle half-planes of one agent to ``q*``/``d*``; returns the line count.
+
+    ``neigh[:n_neigh]`` are the agent's obstacle neighbours (edge start vertices) sorted by
+    distance. ``t = 0.5`` for an obstacle seen end-on is RVO2's placeholder, not a
+    responsibility: static obstacles are entirely the agent's to avoid.
+    """
+    inv = 1.0 / tau_o
+    rsq = radius * radius
+    n = 0
+    for k in range(n_neigh):
+        o1 = neigh[k]
+        o2 = nxt[o1]
+        r1x = point[o1, 0] - px
+        r1y = point[o1, 1] - py
+        r2x = point[o2, 0] - px
+        r2y = point[o2, 1] - py
+        # already covered by an earlier obstacle line?
+        covered = False
+        for j in range(n):
+            if (
+                det(inv * r1x - qx[j], inv * r1y - qy[j], dx[j], dy[j]) - inv * radius
+                >= -RVO_EPSILON
+                and det(inv * r2x - qx[j], inv * r2y - qy[j], dx[j], dy[j]) - inv * radius
+                >= -RVO_EPSILON
+            ):
+                covered = True
+                break
+        if covered:
+            continue
+        dist_sq1 = r1x * r1x + r1y * r1y
+        dist_sq2 = r2x * r2x + r2y * r2y
+        ovx = point[o2, 0] - point[o1, 0]
+        ovy = point[o2, 1] - point[o1, 1]
+        s = (-r1x * ovx - r1y * ovy) / (ovx * ovx + ovy * ovy)
+        lx = -r1x - s * ovx
+        ly = -r1y - s * ovy
+        dist_sq_line = lx * lx + ly * ly
+        # collisions
+        if s < 0.0 and dist_sq1 <= rsq:
+            if convex[o1]:
+                inv_l = 1.0 / math.sqrt(dist_sq1)
+                qx[n] = 0.0
+                qy[n] = 0.0
+                dx[n] = -r1y * inv_l
+                dy[n] = r1x * inv_l
+                n += 1
+            continue
+        elif s > 1.0 and dist_sq2 <= rsq:
+            if convex[o2] and det(r2x, r2y, udir[o2, 0], udir[o2, 1]) >= 0.0:
+                inv_l = 1.0 / math.sqrt(dist_sq2)
+                qx[n] = 0.0
+                qy[n] = 0.0
+                dx[n] = -r2y * inv_l
+                dy[n] = r2x * inv_l
+                n += 1
+            continue
+        elif s >= 0.0 and s <= 1.0 and dist_sq_line <= rsq:
+            qx[n] = 0.0
+            qy[n] = 0.0
+            dx[n] = -udir[o1, 0]
+            dy[n] = -udir[o1, 1]
+            n += 1
+            continue
+        # no collision: legs of the velocity obstacle
+        if s < 0.0 and dist_sq_line <= rsq:
+            # seen obliquely from the left: collapses to the vertex o1
+            if not convex[o1]:
+                continue
+            o2 = o1
+            leg = math.sqrt(dist_sq1 - rsq)
+            llx = (r1x * leg - r1y * radius) / dist_sq1
+            lly = (r1x * radius + r1y * leg) / dist_sq1
+            rlx = (r1x * leg + r1y * radius) / dist_sq1
+            rly = (-r1x * radius + r1y * leg) / dist_sq1
+        elif s > 1.0 and dist_sq_line <= rsq:
+            # seen obliquely from the right: collapses to the vertex o2
+            if not convex[o2]:
+                continue
+            o1 = o2
+            leg = math.sqrt(dist_sq2 - rsq)
+            llx = (r2x * leg - r2y * radius) / dist_sq2
+            lly = (r2x * radius + r2y * leg) / dist_sq2
+            rlx = (r2x * leg + r2y * radius) / dist_sq2
+            rly = (-r2x * radius + r2y * leg) / dist_sq2
+        else:
+            if convex[o1]:
+                leg = math.sqrt(dist_sq1 - rsq)
+                llx = (r1x * leg - r1y * radius) / dist_sq1
+                lly = (r1x * radius + r1y * leg) / dist_sq1
+            else:
+                llx = -udir[o1, 0]
+                lly = -udir[o1, 1]
+            if convex[o2]:
+                leg = math.sqrt(dist_sq2 - rsq)
+                rlx = (r2x * leg + r2y * radius) / dist_sq2
+                rly = (-r2x * radius + r2y * leg) / dist_sq2
+            else:
+                rlx = udir[o1, 0]
+                rly = udir[o1, 1]
+        # legs pointing into a neighbouring edge are "foreign"
+        left_nb = prv[o1]
+        left_foreign = False
+        right_foreign = False
+        if convex[o1] and det(llx, lly, -udir[left_nb, 0], -udir[left_nb, 1]) >= 0.0:
+            llx = -udir[left_nb, 0]
+            lly = -udir[left_nb, 1]
+            left_foreign = True
+        if convex[o2] and det(rlx, rly, udir[o2, 0], udir[o2, 1]) <= 0.0:
+            rlx = udir[o2, 0]
+            rly = udir[o2, 1]
+            right_foreign = True
+        # cut-off centres and where the current velocity projects
+        clx = inv * (point[o1, 0] - px)
+        cly = inv * (point[o1, 1] - py)
+        crx = inv * (point[o2, 0] - px)
+        cry = inv * (point[o2, 1] - py)
+        cvx = crx - clx
+        cvy = cry - cly
+        same = o1 == o2
+        if same:
+            t = 0.5
+        else:
+            t = ((vx - clx) * cvx + (vy - cly) * cvy) / (cvx * cvx + cvy * cvy)
+        t_left = (vx - clx) * llx + (vy - cly) * lly
+        t_right = (vx - crx) * rlx + (vy - cry) * rly
+        if (t < 0.0 and t_left < 0.0) or (same and t_left < 0.0 and t_right < 0.0):
+            wx = vx - clx
+            wy = vy - cly
+            wl = math.sqrt(wx * wx + wy * wy)
+            if wl == 0.0:
+                continue
+            wx /= wl
+            wy /= wl
+            dx[n] = wy
+            dy[n] = -wx
+            qx[n] = clx + radius * inv * wx
+            qy[n] = cly + radius * inv * wy
+            n += 1
+            continue
+        elif t > 1.0 and t_right < 0.0:
+            wx = vx - crx
+            wy = vy - cry
+            wl = math.sqrt(wx * wx + wy * wy)
+            if wl == 0.0:
+                continue
+            wx /= wl
+            wy /= wl
+            dx[n] = wy
+            dy[n] = -wx
+            qx[n] = crx + radius * inv * wx
+            qy[n] = cry + radius * inv * wy
+            n += 1
+            continue
+        inf = math.inf
+        if t < 0.0 or t > 1.0 or same:
+            d_cut = inf
+        else:
+            d_cut = (vx - (clx + t * cvx)) ** 2 + (vy - (cly + t * cvy)) ** 2
+        if t_left < 0.0:
+            d_left = inf
+        else:
+            d_left = (vx - (clx + t_left * llx)) ** 2 + (vy - (cly + t_left * lly)) ** 2
+        if t_right < 0.0:
+            d_right = inf
+        else:
+            d_right = (vx - (crx + t_right * rlx)) ** 2 + (vy - (cry + t_right * rly)) ** 2
+        if d_cut <= d_left and d_cut <= d_right:
+            ddx = -udir[o1, 0]
+            ddy = -udir[o1, 1]
+            dx[n] = ddx
+            dy[n] = ddy
+            qx[n] = clx + radius * inv * -ddy
+            qy[n] = cly + radius * inv * ddx
+            n += 1
+        elif d_left <= d_right:
+            if left_foreign:
+                continue
+            dx[n] = llx
+            dy[n] = lly
+            qx[n] = clx + radius * inv * -lly
+            qy[n] = cly + radius * inv * llx
+            n += 1
+        else:
+            if right_foreign:
+                continue
+            ddx = -rlx
+            ddy = -rly
+            dx[n] = ddx
+            dy[n] = ddy
+            qx[n] = crx + radius * inv * -ddy
+            qy[n] = cry + radius * inv * ddx
+            n += 1
+    return n
+
+
+@njit(cache=True)
+def agent_line(px, py, vx, vy, r, ox, oy, ovx, ovy, orad, tau, dt, alpha):
+    """The half-plane of one agent toward one neighbour, ``(ok, qx, qy, dx, dy)``.
+
+    ``u`` is the smallest change of relative velocity that avoids collision within ``tau`` (with
+    ``dt`` in place of ``tau`` when the two already overlap); the line passes through
+    ``v + alpha * u`` with normal along ``u``. RVO2: ``alpha = 0.5``. Nash split (Eq. 3-4):
+    ``alpha = alpha(i, j)``, and ``alpha(i, j) + alpha(j, i) = 1`` gives ``dv_i + dv_j = u``.
+    ``ok`` is False only for coincident agents with equal velocities (RVO2 divides by zero).
+    """
+    rpx = ox - px
+    rpy = oy - py
+    rvx = vx - ovx
+    rvy = vy - ovy
+    dist_sq = rpx * rpx + rpy * rpy
+    cr = r + orad
+    cr_sq = cr * cr
+    if dist_sq > cr_sq:
+        inv_tau = 1.0 / tau
+        wx = rvx - inv_tau * rpx
+        wy = rvy - inv_tau * rpy
+        w_len_sq = wx * wx + wy * wy
+        dot1 = wx * rpx + wy * rpy
+        if dot1 < 0.0 and dot1 * dot1 > cr_sq * w_len_sq:
+            # project on the cut-off circle
+            w_len = math.sqrt(w_len_sq)
+            uwx = wx / w_len
+            uwy = wy / w_len
+            ldx = uwy
+            ldy = -uwx
+            ux = (cr * inv_tau - w_len) * uwx
+            uy = (cr * inv_tau - w_len) * uwy
+        else:
+            # project on a leg
+            leg = math.sqrt(dist_sq - cr_sq)
+            if det(rpx, rpy, wx, wy) > 0.0:
+                ldx = (rpx * leg - rpy * cr) / dist_sq
+                ldy = (rpx * cr + rpy * leg) / dist_sq
+            else:
+                ldx = -(rpx * leg + rpy * cr) / dist_sq
+                ldy = -(-rpx * cr + rpy * leg) / dist_sq
+            dot2 = rvx * ldx + rvy * ldy
+            ux = dot2 * ldx - rvx
+            uy = dot2 * ldy - rvy
+    else:
+        # collision: separate within one time step
+        inv_dt = 1.0 / dt
+        wx = rvx - inv_dt * rpx
+        wy = rvy - inv_dt * rpy
+        w_len = math.sqrt(wx * wx + wy * wy)
+        if w_len == 0.0:
+            return False, 0.0, 0.0, 0.0, 0.0
+        uwx = wx / w_len
+        uwy = wy / w_len
+        ldx = uwy
+        ldy = -uwx
+        ux = (cr * inv_dt - w_len) * uwx
+        uy = (cr * inv_dt - w_len) * uwy
+    return True, vx + alpha * ux, vy + alpha * uy, ldx, ldy
