@@ -10,7 +10,7 @@ import argparse
 import importlib
 import sys
 
-SUBCOMMANDS: tuple[str, ...] = ()
+SUBCOMMANDS: tuple[str, ...] = ("heronav.layouts.cli",)
 
 
 def build_parser() -> argparse.ArgumentParser:

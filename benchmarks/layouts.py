@@ -1,0 +1,95 @@
+"""Layouts performance: load time per layout, local-map time, path-query time.
+
+Run: ``python benchmarks/layouts.py [--all]`` (default: every ProcTHOR house and 30 R2V plans).
+Reference in the same run: a plain numpy one-hot + reshape-max local map (the obvious way).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from heronav.layouts import (
+    NUM_CATEGORIES,
+    CumulativeMap,
+    geodesic_path,
+    layout_names,
+    local_map,
+    sample_start_goal,
+)
+from heronav.layouts.procthor import load_procthor
+from heronav.layouts.r2v import load_r2v
+
+
+def _naive_local_map(lay, pose, _padded={}):  # noqa: B006 (a deliberate cache)
+    c0, r0 = np.floor((pose - lay.origin_m) / lay.resolution_m - 64 + 0.5).astype(int)
+    if lay.name not in _padded:
+        _padded[lay.name] = np.pad(lay.semantic, 130, constant_values=1)
+    sem = _padded[lay.name]
+    crop = sem[r0 + 130 : r0 + 258, c0 + 130 : c0 + 258]
+    onehot = crop[None] == np.arange(NUM_CATEGORIES)[:, None, None]
+    return onehot.reshape(NUM_CATEGORIES, 64, 2, 64, 2).max(axis=(2, 4)).astype(np.uint8)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--all", action="store_true", help="all 300 R2V plans")
+    args = ap.parse_args()
+    r2v = layout_names("r2v")
+    names = layout_names("procthor") + (r2v if args.all else r2v[::10])
+    loads = {}
+    layouts = {}
+    for name in names:
+        t = time.perf_counter()
+        lay = load_procthor(name) if name.startswith("procthor") else load_r2v(name)
+        loads[name] = time.perf_counter() - t
+        layouts[name] = lay
+    for src in ("procthor", "r2v"):
+        v = np.array([t for n, t in loads.items() if n.startswith(src)]) * 1e3
+        print(
+            f"load {src:8s} n={len(v):3d}  mean {v.mean():6.1f} ms  median {np.median(v):6.1f} ms"
+            f"  max {v.max():6.1f} ms"
+        )
+    lay = layouts["procthor/houses_20/house_3"]
+    rng = np.random.default_rng(0)
+    poses = [sample_start_goal(lay, rng, 0.3)[0] for _ in range(50)]
+    for label, fn in (
+        ("local_map world-aligned", lambda p: local_map(lay, p)),
+        ("local_map heading-aligned", lambda p: local_map(lay, p, 0.7)),
+        ("reference numpy one-hot+max", lambda p: _naive_local_map(lay, p)),
+    ):
+        t = time.perf_counter()
+        for _ in range(40):
+            for p in poses:
+                fn(p)
+        print(f"{label:30s} {(time.perf_counter() - t) / 2000 * 1e6:7.1f} us")
+    cm = CumulativeMap(lay)
+    t = time.perf_counter()
+    for _ in range(40):
+        for p in poses:
+            cm.observe(p)
+            cm.view(p)
+    print(f"{'cumulative observe+view':30s} {(time.perf_counter() - t) / 2000 * 1e6:7.1f} us")
+    for name in ("procthor/houses_20/house_3", "procthor/hallway/house_4", r2v[0]):
+        lay = layouts[name]
+        rng = np.random.default_rng(1)
+        pairs = [sample_start_goal(lay, rng, 0.3, 2.0) for _ in range(20)]
+        t = time.perf_counter()
+        for s, g, _ in pairs:
+            geodesic_path(lay, s, g)
+        dt = (time.perf_counter() - t) / len(pairs) * 1e3
+        rng = np.random.default_rng(1)
+        t = time.perf_counter()
+        for _ in range(20):
+            sample_start_goal(lay, rng, 0.3, 2.0)
+        ds = (time.perf_counter() - t) / 20 * 1e3
+        print(
+            f"path query {name:40s} {lay.shape} geodesic_path {dt:6.2f} ms"
+            f"  sample_start_goal {ds:6.2f} ms"
+        )
+
+
+if __name__ == "__main__":
+    main()

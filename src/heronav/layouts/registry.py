@@ -1,0 +1,83 @@
+"""The shipped layouts by name, their fixed train / validation / test splits, and loading.
+
+Splits (``data/splits.json``) are fixed and published: per source, layouts sorted by the SHA-256
+of their name, the first 70 % train, the next 10 % validation, the rest test (benchmark
+protocol: test layouts are unseen in training). ``make_splits`` regenerates the file's content.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from functools import lru_cache
+from pathlib import Path
+
+from heronav.layouts.assets import DATA_DIR
+from heronav.layouts.layout import Layout
+from heronav.layouts.procthor import HOUSE_FILES, load_procthor
+from heronav.layouts.r2v import load_r2v
+from heronav.layouts.r2v_parse import r2v_index
+
+SPLITS_FILE: Path = DATA_DIR / "splits.json"
+SPLIT_NAMES: tuple[str, ...] = ("train", "val", "test")
+SPLIT_FRACTIONS: tuple[float, float] = (0.7, 0.1)
+
+
+def layout_names(source: str | None = None) -> list[str]:
+    """Every shipped layout name (``procthor/...`` then ``r2v/...``), optionally of one source."""
+    names = [*HOUSE_FILES, *r2v_index()]
+    if source is not None:
+        names = [n for n in names if n.split("/")[0] == source]
+    return names
+
+
+def make_splits() -> dict[str, list[str]]:
+    """The split rule (module docstring) applied to ``layout_names()``."""
+    out: dict[str, list[str]] = {s: [] for s in SPLIT_NAMES}
+    for source in ("procthor", "r2v"):
+        names = sorted(layout_names(source), key=lambda n: hashlib.sha256(n.encode()).hexdigest())
+        n_train = round(SPLIT_FRACTIONS[0] * len(names))
+        n_val = round(SPLIT_FRACTIONS[1] * len(names))
+        out["train"] += sorted(names[:n_train])
+        out["val"] += sorted(names[n_train : n_train + n_val])
+        out["test"] += sorted(names[n_train + n_val :])
+    return out
+
+
+def write_splits(path: Path = SPLITS_FILE) -> None:
+    """Write ``make_splits()`` to ``path`` atomically."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        json.dump(make_splits(), fh, indent=1)
+        fh.write("\n")
+    os.replace(tmp, path)
+
+
+@lru_cache(maxsize=1)
+def splits() -> dict[str, tuple[str, ...]]:
+    """The published splits: ``{"train": (...), "val": (...), "test": (...)}``."""
+    from heronav.layouts.assets import read_json
+
+    data = read_json(SPLITS_FILE)
+    return {s: tuple(data[s]) for s in SPLIT_NAMES}
+
+
+def split_of(name: str) -> str:
+    """The split a shipped layout belongs to."""
+    for s, names in splits().items():
+        if name in names:
+            return s
+    raise ValueError(f"unknown layout {name!r}")
+
+
+@lru_cache(maxsize=64)
+def load_layout(name: str) -> Layout:
+    """Load a shipped layout by name (cached; layouts are immutable)."""
+    source = name.split("/")[0]
+    if source == "procthor":
+        return load_procthor(name)
+    if source == "r2v":
+        return load_r2v(name)
+    raise ValueError(f"unknown layout {name!r}; names start with 'procthor/' or 'r2v/'")

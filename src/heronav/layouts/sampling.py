@@ -1,0 +1,91 @@
+"""Free-space sampling of starts and goals (paper section 6.1: start and goal positions are
+randomly sampled in the maps) with clearance, a geodesic distance range and guaranteed
+reachability (same component of the grid inflated by the body radius).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from heronav.geometry import cell_centres
+from heronav.layouts.layout import Layout
+from heronav.layouts.routing import BODY_RADIUS_M, components, geodesic_distance_field, traversable
+
+
+def free_cells(layout: Layout, clearance_m: float) -> np.ndarray:
+    """``(N, 2)`` ``(row, col)`` of cells with at least ``clearance_m`` clearance. Cached."""
+    key = ("free_cells", round(float(clearance_m), 6))
+    if key not in layout._cache:
+        cells = np.argwhere(traversable(layout, clearance_m))
+        cells.setflags(write=False)
+        layout._cache[key] = cells
+    return layout._cache[key]
+
+
+def sample_free_points(
+    layout: Layout, rng: np.random.Generator, n: int, clearance_m: float = BODY_RADIUS_M
+) -> np.ndarray:
+    """``n`` cell-centre points, uniform over the cells with ``clearance_m`` clearance.
+
+    Raises:
+        ValueError: when no cell has that clearance.
+    """
+    cells = free_cells(layout, clearance_m)
+    if not len(cells):
+        raise ValueError(f"{layout.name}: no free cell with clearance {clearance_m} m")
+    idx = rng.integers(len(cells), size=n)
+    return cell_centres(cells[idx], layout.origin_m, layout.resolution_m)
+
+
+def sample_start_goal(
+    layout: Layout,
+    rng: np.random.Generator,
+    clearance_m: float = BODY_RADIUS_M,
+    min_geodesic_m: float = 0.0,
+    max_geodesic_m: float = np.inf,
+    *,
+    radius_m: float = BODY_RADIUS_M,
+    max_tries: int = 50,
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """A start and a goal, both with ``clearance_m`` clearance, connected on the inflated grid,
+    with geodesic distance in ``[min_geodesic_m, max_geodesic_m]``.
+
+    Deterministic for a given generator state; draws from ``rng`` only.
+
+    Args:
+        layout: the layout.
+        rng: the caller's generator.
+        clearance_m: minimum distance from any obstacle cell (at least ``radius_m`` is used).
+        min_geodesic_m: minimum geodesic start-goal distance.
+        max_geodesic_m: maximum geodesic start-goal distance.
+        radius_m: body radius defining reachability.
+        max_tries: starts tried before giving up.
+
+    Returns:
+        ``(start_xy, goal_xy, geodesic_m)``.
+
+    Raises:
+        ValueError: when no pair satisfies the constraints within ``max_tries`` starts.
+    """
+    clearance_m = max(float(clearance_m), float(radius_m))
+    cells = free_cells(layout, clearance_m)
+    if not len(cells):
+        raise ValueError(f"{layout.name}: no free cell with clearance {clearance_m} m")
+    lab = components(layout, radius_m)
+    for _ in range(max_tries):
+        s = cells[int(rng.integers(len(cells)))]
+        start = cell_centres(s, layout.origin_m, layout.resolution_m)
+        dist = geodesic_distance_field(layout, start, radius_m)
+        d = dist[cells[:, 0], cells[:, 1]]
+        ok = (d >= min_geodesic_m) & (d <= max_geodesic_m) & np.isfinite(d)
+        ok &= lab[cells[:, 0], cells[:, 1]] == lab[s[0], s[1]]
+        idx = np.flatnonzero(ok)
+        if idx.size:
+            g = cells[idx[int(rng.integers(idx.size))]]
+            goal = cell_centres(g, layout.origin_m, layout.resolution_m)
+            return start, goal, float(dist[g[0], g[1]])
+    raise ValueError(
+        f"{layout.name}: no start/goal pair with clearance {clearance_m} m and geodesic "
+        f"distance in "
+        f"[{min_geodesic_m}, {max_geodesic_m}] m after {max_tries} starts"
+    )
