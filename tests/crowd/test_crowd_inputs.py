@@ -97,3 +97,26 @@ def test_invisible_agent_is_ignored_by_others_but_avoids_them():
     alone = orca_velocities(pos[[0, 2]], vel[[0, 2]], vel[[0, 2]], r[:2], s[:2], None)
     np.testing.assert_array_equal(out[[0, 2]], alone)  # nobody reacts to agent 1
     assert abs(out[1, 1]) > 1e-3  # agent 1 itself swerves around agent 0
+
+
+@pytest.mark.parametrize("guard", [False, True])
+def test_crowd_stepper_equals_step_function(guard):
+    from heronav.crowd import Crowd, nash_responsibility, personalities, step
+    from heronav.crowd.scenarios import circle_crossing, pref_toward, ring_of_rectangles
+
+    rng = np.random.default_rng(11)
+    starts, goals = circle_crossing(14, rng)
+    obstacles = ObstacleSet.from_polygons(ring_of_rectangles(4.0))
+    alpha = nash_responsibility(personalities(np.arange(14), seed=2))
+    crowd = Crowd(
+        starts, goals, radii=0.31, obstacles=obstacles, responsibility=alpha, contact_guard=guard
+    )
+    pos, vel = starts.copy(), np.zeros_like(starts)
+    r, s = np.full(14, 0.31), np.ones(14)
+    for _ in range(30):
+        crowd.step()
+        pos, vel = step(
+            pos, vel, pref_toward(goals, pos), r, s, obstacles, None, alpha, contact_guard=guard
+        )
+        np.testing.assert_allclose(crowd.positions, pos, atol=1e-12)
+        np.testing.assert_allclose(crowd.velocities, vel, atol=1e-12)

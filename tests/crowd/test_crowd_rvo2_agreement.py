@@ -69,7 +69,7 @@ def test_closed_loop_circle_crossing_trajectories(obstacles):
                 sim.set_agent_pref_velocity(i, tuple(pref[i]))
             _, sens = sensitivity(pos, vel, pref, radii, vmax, obs, PARAMS)
             sim.do_step()
-            pos, vel = step(pos, vel, pref, radii, vmax, obs, PARAMS)
+            pos, vel = step(pos, vel, pref, radii, vmax, obs, PARAMS, contact_guard=False)
             pos, vel = f32(pos), f32(vel)
             ref = np.array([sim.get_agent_position(i).to_tuple() for i in range(n)])
             if np.abs(ref - pos).max() > 1e-4:

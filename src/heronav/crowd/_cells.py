@@ -8,7 +8,7 @@ from numba import njit
 from heronav.crowd._vec import dist_sq_point_segment
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def build_cell_lists(point, nxt, origin, cell, ncols, nrows, reach):
     """CSR lists: for every cell, the edges within ``reach`` of the cell centre.
 

@@ -5,19 +5,19 @@ from __future__ import annotations
 from numba import njit
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def det(ax: float, ay: float, bx: float, by: float) -> float:
     """``det(a, b) = a.x b.y - a.y b.x``."""
     return ax * by - ay * bx
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def left_of(ax: float, ay: float, bx: float, by: float, cx: float, cy: float) -> float:
     """``det(a - c, b - a)``: > 0 when ``c`` lies left of the directed line a->b."""
     return (ax - cx) * (by - ay) - (ay - cy) * (bx - ax)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def dist_sq_point_segment(ax: float, ay: float, bx: float, by: float, cx: float, cy: float):
     """Squared distance from point c to segment a-b (RVO2 ``distSqPointLineSegment``)."""
     abx = bx - ax

@@ -16,26 +16,26 @@ from heronav.crowd._vec import det
 RVO_EPSILON = 1e-5
 
 
-@njit(cache=True)
-def obstacle_lines(
-    px, py, vx, vy, radius, tau_o, neigh, n_neigh, point, nxt, prv, udir, convex, qx, qy, dx, dy
-):
+@njit(cache=True, error_model="numpy")
+def obstacle_lines(px, py, vx, vy, radius, tau_o, neigh, n_neigh, obs_f, obs_i, qx, qy, dx, dy):
     """Append the obstacle half-planes of one agent to ``q*``/``d*``; returns the line count.
 
     ``neigh[:n_neigh]`` are the agent's obstacle neighbours (edge start vertices) sorted by
-    distance. ``t = 0.5`` for an obstacle seen end-on is RVO2's placeholder, not a
-    responsibility: static obstacles are entirely the agent's to avoid.
+    distance. ``obs_f[v] = (x, y, ux, uy)`` (vertex and unit edge direction) and
+    ``obs_i[v] = (next, prev, convex, ...)`` (:class:`heronav.crowd.orca.PackedObstacles`).
+    ``t = 0.5`` for an obstacle seen end-on is RVO2's placeholder, not a responsibility: static
+    obstacles are entirely the agent's to avoid.
     """
     inv = 1.0 / tau_o
     rsq = radius * radius
     n = 0
     for k in range(n_neigh):
         o1 = neigh[k]
-        o2 = nxt[o1]
-        r1x = point[o1, 0] - px
-        r1y = point[o1, 1] - py
-        r2x = point[o2, 0] - px
-        r2y = point[o2, 1] - py
+        o2 = obs_i[o1, 0]
+        r1x = obs_f[o1, 0] - px
+        r1y = obs_f[o1, 1] - py
+        r2x = obs_f[o2, 0] - px
+        r2y = obs_f[o2, 1] - py
         # already covered by an earlier obstacle line?
         covered = False
         for j in range(n):
@@ -51,15 +51,15 @@ def obstacle_lines(
             continue
         dist_sq1 = r1x * r1x + r1y * r1y
         dist_sq2 = r2x * r2x + r2y * r2y
-        ovx = point[o2, 0] - point[o1, 0]
-        ovy = point[o2, 1] - point[o1, 1]
+        ovx = obs_f[o2, 0] - obs_f[o1, 0]
+        ovy = obs_f[o2, 1] - obs_f[o1, 1]
         s = (-r1x * ovx - r1y * ovy) / (ovx * ovx + ovy * ovy)
         lx = -r1x - s * ovx
         ly = -r1y - s * ovy
         dist_sq_line = lx * lx + ly * ly
         # collisions
         if s < 0.0 and dist_sq1 <= rsq:
-            if convex[o1]:
+            if obs_i[o1, 2] != 0:
                 inv_l = 1.0 / math.sqrt(dist_sq1)
                 qx[n] = 0.0
                 qy[n] = 0.0
@@ -68,7 +68,7 @@ def obstacle_lines(
                 n += 1
             continue
         elif s > 1.0 and dist_sq2 <= rsq:
-            if convex[o2] and det(r2x, r2y, udir[o2, 0], udir[o2, 1]) >= 0.0:
+            if obs_i[o2, 2] != 0 and det(r2x, r2y, obs_f[o2, 2], obs_f[o2, 3]) >= 0.0:
                 inv_l = 1.0 / math.sqrt(dist_sq2)
                 qx[n] = 0.0
                 qy[n] = 0.0
@@ -79,14 +79,14 @@ def obstacle_lines(
         elif s >= 0.0 and s <= 1.0 and dist_sq_line <= rsq:
             qx[n] = 0.0
             qy[n] = 0.0
-            dx[n] = -udir[o1, 0]
-            dy[n] = -udir[o1, 1]
+            dx[n] = -obs_f[o1, 2]
+            dy[n] = -obs_f[o1, 3]
             n += 1
             continue
         # no collision: legs of the velocity obstacle
         if s < 0.0 and dist_sq_line <= rsq:
             # seen obliquely from the left: collapses to the vertex o1
-            if not convex[o1]:
+            if obs_i[o1, 2] == 0:
                 continue
             o2 = o1
             leg = math.sqrt(dist_sq1 - rsq)
@@ -96,7 +96,7 @@ def obstacle_lines(
             rly = (-r1x * radius + r1y * leg) / dist_sq1
         elif s > 1.0 and dist_sq_line <= rsq:
             # seen obliquely from the right: collapses to the vertex o2
-            if not convex[o2]:
+            if obs_i[o2, 2] == 0:
                 continue
             o1 = o2
             leg = math.sqrt(dist_sq2 - rsq)
@@ -105,37 +105,37 @@ def obstacle_lines(
             rlx = (r2x * leg + r2y * radius) / dist_sq2
             rly = (-r2x * radius + r2y * leg) / dist_sq2
         else:
-            if convex[o1]:
+            if obs_i[o1, 2] != 0:
                 leg = math.sqrt(dist_sq1 - rsq)
                 llx = (r1x * leg - r1y * radius) / dist_sq1
                 lly = (r1x * radius + r1y * leg) / dist_sq1
             else:
-                llx = -udir[o1, 0]
-                lly = -udir[o1, 1]
-            if convex[o2]:
+                llx = -obs_f[o1, 2]
+                lly = -obs_f[o1, 3]
+            if obs_i[o2, 2] != 0:
                 leg = math.sqrt(dist_sq2 - rsq)
                 rlx = (r2x * leg + r2y * radius) / dist_sq2
                 rly = (-r2x * radius + r2y * leg) / dist_sq2
             else:
-                rlx = udir[o1, 0]
-                rly = udir[o1, 1]
+                rlx = obs_f[o1, 2]
+                rly = obs_f[o1, 3]
         # legs pointing into a neighbouring edge are "foreign"
-        left_nb = prv[o1]
+        left_nb = obs_i[o1, 1]
         left_foreign = False
         right_foreign = False
-        if convex[o1] and det(llx, lly, -udir[left_nb, 0], -udir[left_nb, 1]) >= 0.0:
-            llx = -udir[left_nb, 0]
-            lly = -udir[left_nb, 1]
+        if obs_i[o1, 2] != 0 and det(llx, lly, -obs_f[left_nb, 2], -obs_f[left_nb, 3]) >= 0.0:
+            llx = -obs_f[left_nb, 2]
+            lly = -obs_f[left_nb, 3]
             left_foreign = True
-        if convex[o2] and det(rlx, rly, udir[o2, 0], udir[o2, 1]) <= 0.0:
-            rlx = udir[o2, 0]
-            rly = udir[o2, 1]
+        if obs_i[o2, 2] != 0 and det(rlx, rly, obs_f[o2, 2], obs_f[o2, 3]) <= 0.0:
+            rlx = obs_f[o2, 2]
+            rly = obs_f[o2, 3]
             right_foreign = True
         # cut-off centres and where the current velocity projects
-        clx = inv * (point[o1, 0] - px)
-        cly = inv * (point[o1, 1] - py)
-        crx = inv * (point[o2, 0] - px)
-        cry = inv * (point[o2, 1] - py)
+        clx = inv * (obs_f[o1, 0] - px)
+        cly = inv * (obs_f[o1, 1] - py)
+        crx = inv * (obs_f[o2, 0] - px)
+        cry = inv * (obs_f[o2, 1] - py)
         cvx = crx - clx
         cvy = cry - cly
         same = o1 == o2
@@ -187,8 +187,8 @@ def obstacle_lines(
         else:
             d_right = (vx - (crx + t_right * rlx)) ** 2 + (vy - (cry + t_right * rly)) ** 2
         if d_cut <= d_left and d_cut <= d_right:
-            ddx = -udir[o1, 0]
-            ddy = -udir[o1, 1]
+            ddx = -obs_f[o1, 2]
+            ddy = -obs_f[o1, 3]
             dx[n] = ddx
             dy[n] = ddy
             qx[n] = clx + radius * inv * -ddy
@@ -215,7 +215,7 @@ def obstacle_lines(
     return n
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def agent_line(px, py, vx, vy, r, ox, oy, ovx, ovy, orad, tau, dt, alpha):
     """The half-plane of one agent toward one neighbour, ``(ok, qx, qy, dx, dy)``.
 

@@ -4,14 +4,23 @@ Per agent (RVO2 ``computeNeighbors`` + ``computeNewVelocity``, ``notes/orca.md``
 obstacle neighbours from the agent's grid cell, sorted by distance with ties in BSP-traversal
 order; the ``max_neighbors`` nearest agents within ``neighbor_dist``; obstacle lines, then agent
 lines; LP2, and LP3 where LP2 fails. The step is synchronous: every agent sees the pre-step state.
+
+Array layout (struct of arrays, leading env axis ``E``; see :class:`~heronav.crowd.orca.
+PackedObstacles` for the obstacle arrays):
+
+* ``agent_f[e, i] = (radius, max_speed, pref_speed)``; ``flags[e, i] = (active, visible)``;
+* ``params_f = (neighbor_dist, time_horizon, time_horizon_obst, time_step, contact_slack)``.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit
 
 from heronav.crowd._vec import dist_sq_point_segment, left_of
+from heronav.crowd.contact import guard_env
 from heronav.crowd.halfplanes import agent_line, obstacle_lines
 from heronav.crowd.linear_program import lp2, lp3
 
@@ -22,31 +31,32 @@ Two edges meeting at the vertex nearest to the agent are equidistant; computed t
 endpoint or the projection branch, their float64 distances may differ in the last bits."""
 
 
-@njit(cache=True)
-def _tree_before(e1, e2, px, py, point, nxt, tree_left, tree_right, tree_parent, tree_depth):
+@njit(cache=True, error_model="numpy")
+def _tree_before(e1, e2, px, py, obs_f, obs_i):
     """True if RVO2's obstacle-tree query at ``(px, py)`` visits edge ``e1`` before ``e2``.
 
     The query visits the child on the agent's side of a node's line, then the node, then the
     other child; so the order of two edges is decided at their lowest common ancestor.
+    ``obs_i[v, 3:7] = (tree_left, tree_right, tree_parent, tree_depth)``.
     """
     a = e1
     b = e2
     ca = -1
     cb = -1
-    while tree_depth[a] > tree_depth[b]:
+    while obs_i[a, 6] > obs_i[b, 6]:
         ca = a
-        a = tree_parent[a]
-    while tree_depth[b] > tree_depth[a]:
+        a = obs_i[a, 5]
+    while obs_i[b, 6] > obs_i[a, 6]:
         cb = b
-        b = tree_parent[b]
+        b = obs_i[b, 5]
     while a != b:
         ca = a
-        a = tree_parent[a]
+        a = obs_i[a, 5]
         cb = b
-        b = tree_parent[b]
-    n2 = nxt[a]
-    side = left_of(point[a, 0], point[a, 1], point[n2, 0], point[n2, 1], px, py)
-    near = tree_left[a] if side >= 0.0 else tree_right[a]
+        b = obs_i[b, 5]
+    n2 = obs_i[a, 0]
+    side = left_of(obs_f[a, 0], obs_f[a, 1], obs_f[n2, 0], obs_f[n2, 1], px, py)
+    near = obs_i[a, 3] if side >= 0.0 else obs_i[a, 4]
     if ca == -1:  # e1 is the ancestor: it comes after e2 only if e2 is in the near subtree
         return cb != near
     if cb == -1:  # e2 is the ancestor
@@ -54,184 +64,310 @@ def _tree_before(e1, e2, px, py, point, nxt, tree_left, tree_right, tree_parent,
     return ca == near
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
+def _scratch(max_cand, max_neighbors, n_agents):
+    cap = max_cand + max_neighbors + 1
+    return (
+        np.empty((8, cap)),
+        np.empty(max_cand + 1),
+        np.empty(max_cand + 1, dtype=np.int64),
+        np.empty(max_neighbors + 1),
+        np.empty(max_neighbors + 1, dtype=np.int64),
+        np.empty(n_agents + 1),
+        np.empty(n_agents + 1, dtype=np.int64),
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def env_velocities(
+    e,
+    pos,
+    vel,
+    pref,
+    agent_f,
+    flags,
+    alpha,
+    use_alpha,
+    lay,
+    obs_f,
+    obs_i,
+    grid_f,
+    grid_i,
+    cell_ptr,
+    cell_items,
+    params_f,
+    max_neighbors,
+    scratch,
+    out,
+):
+    """New velocities ``out[e, i]`` of env ``e`` (inactive agents get zero)."""
+    lines, ob_d, ob_id, ag_d, ag_id, cand_d, cand_id = scratch
+    qx = lines[0]
+    qy = lines[1]
+    dx = lines[2]
+    dy = lines[3]
+    pqx = lines[4]
+    pqy = lines[5]
+    pdx = lines[6]
+    pdy = lines[7]
+    neighbor_dist = params_f[0]
+    tau = params_f[1]
+    tau_o = params_f[2]
+    dt = params_f[3]
+    nd_sq = neighbor_dist * neighbor_dist
+    n_agents = pos.shape[1]
+    ox = grid_f[lay, 0]
+    oy = grid_f[lay, 1]
+    cell = grid_f[lay, 2]
+    ncols = grid_i[lay, 0]
+    nrows = grid_i[lay, 1]
+    poff = grid_i[lay, 2]
+    for i in range(n_agents):
+        if not flags[e, i, 0]:
+            out[e, i, 0] = 0.0
+            out[e, i, 1] = 0.0
+            continue
+        px = pos[e, i, 0]
+        py = pos[e, i, 1]
+        vx = vel[e, i, 0]
+        vy = vel[e, i, 1]
+        r = agent_f[e, i, 0]
+        vm = agent_f[e, i, 1]
+        # -- obstacle neighbours
+        n_ob = 0
+        if ncols > 0:
+            col = int(math.floor((px - ox) / cell))
+            row = int(math.floor((py - oy) / cell))
+            if 0 <= col < ncols and 0 <= row < nrows:
+                rng = tau_o * vm + r
+                rng_sq = rng * rng
+                k = poff + row * ncols + col
+                for it in range(cell_ptr[k], cell_ptr[k + 1]):
+                    ed = cell_items[it]
+                    b = obs_i[ed, 0]
+                    ax_ = obs_f[ed, 0]
+                    ay_ = obs_f[ed, 1]
+                    bx_ = obs_f[b, 0]
+                    by_ = obs_f[b, 1]
+                    if left_of(ax_, ay_, bx_, by_, px, py) >= 0.0:
+                        continue
+                    d = dist_sq_point_segment(ax_, ay_, bx_, by_, px, py)
+                    if d >= rng_sq:
+                        continue
+                    m = n_ob
+                    while m > 0 and (
+                        d < ob_d[m - 1] - TIE_EPS * ob_d[m - 1]
+                        or (
+                            d <= ob_d[m - 1] + TIE_EPS * ob_d[m - 1]
+                            and _tree_before(ed, ob_id[m - 1], px, py, obs_f, obs_i)
+                        )
+                    ):
+                        ob_d[m] = ob_d[m - 1]
+                        ob_id[m] = ob_id[m - 1]
+                        m -= 1
+                    ob_d[m] = d
+                    ob_id[m] = ed
+                    n_ob += 1
+        # -- agent neighbours: the max_neighbors nearest, strictly within neighbor_dist.
+        # Candidates are gathered, then selected smallest-first (the first of equals wins, as
+        # in RVO2's insertion); cheaper than insertion, whose branches are unpredictable.
+        n_c = 0
+        for j in range(n_agents):
+            if j == i or not flags[e, j, 0] or not flags[e, j, 1]:
+                continue
+            ddx = pos[e, j, 0] - px
+            ddy = pos[e, j, 1] - py
+            d = ddx * ddx + ddy * ddy
+            if d < nd_sq:
+                cand_d[n_c] = d
+                cand_id[n_c] = j
+                n_c += 1
+        n_ag = min(max_neighbors, n_c)
+        for t in range(n_ag):
+            best = 0
+            bd = math.inf
+            for u in range(n_c):
+                if cand_d[u] < bd:
+                    bd = cand_d[u]
+                    best = u
+            ag_d[t] = bd
+            ag_id[t] = cand_id[best]
+            cand_d[best] = math.inf
+        # -- half-planes: obstacles first, then agents
+        n_lines = obstacle_lines(
+            px, py, vx, vy, r, tau_o, ob_id, n_ob, obs_f, obs_i, qx, qy, dx, dy
+        )
+        num_obst = n_lines
+        for k in range(n_ag):
+            j = ag_id[k]
+            a = alpha[e, i, j] if use_alpha else 0.5
+            ok, lqx, lqy, ldx, ldy = agent_line(
+                px,
+                py,
+                vx,
+                vy,
+                r,
+                pos[e, j, 0],
+                pos[e, j, 1],
+                vel[e, j, 0],
+                vel[e, j, 1],
+                agent_f[e, j, 0],
+                tau,
+                dt,
+                a,
+            )
+            if ok:
+                qx[n_lines] = lqx
+                qy[n_lines] = lqy
+                dx[n_lines] = ldx
+                dy[n_lines] = ldy
+                n_lines += 1
+        # -- linear programs
+        fail, rx, ry = lp2(qx, qy, dx, dy, n_lines, vm, pref[e, i, 0], pref[e, i, 1], False)
+        if fail < n_lines:
+            rx, ry = lp3(qx, qy, dx, dy, n_lines, num_obst, fail, vm, rx, ry, pqx, pqy, pdx, pdy)
+        out[e, i, 0] = rx
+        out[e, i, 1] = ry
+
+
+@njit(cache=True, error_model="numpy")
 def orca_batch(
     pos,
     vel,
     pref,
-    radii,
-    vmax,
-    active,
-    visible,
+    agent_f,
+    flags,
     alpha,
     use_alpha,
     env_layout,
-    point,
-    nxt,
-    prv,
-    udir,
-    convex,
-    tree_left,
-    tree_right,
-    tree_parent,
-    tree_depth,
-    g_origin,
-    g_cell,
-    g_ncols,
-    g_nrows,
-    g_ptr_off,
-    g_ptr,
-    g_items,
-    max_cand,
-    neighbor_dist,
+    obs_f,
+    obs_i,
+    grid_f,
+    grid_i,
+    cell_ptr,
+    cell_items,
+    params_f,
     max_neighbors,
-    tau,
-    tau_o,
-    dt,
+    max_cand,
     out,
 ):
-    """New velocities ``out[e, i]`` for every active agent (inactive agents get zero).
+    """New velocities ``out[e, i]`` for every env; ``alpha[e, i, j]`` when ``use_alpha``."""
+    scratch = _scratch(max_cand, max_neighbors, pos.shape[1])
+    for e in range(pos.shape[0]):
+        env_velocities(
+            e,
+            pos,
+            vel,
+            pref,
+            agent_f,
+            flags,
+            alpha,
+            use_alpha,
+            env_layout[e],
+            obs_f,
+            obs_i,
+            grid_f,
+            grid_i,
+            cell_ptr,
+            cell_items,
+            params_f,
+            max_neighbors,
+            scratch,
+            out,
+        )
 
-    Obstacle arrays hold every layout of the batch, concatenated (global vertex ids); layout
-    ``env_layout[e]`` has its grid given by ``g_*`` (CSR ``g_ptr[g_ptr_off[l]:]`` into
-    ``g_items``). ``alpha[e, i, j]`` is agent i's share toward j when ``use_alpha``, else 0.5.
-    """
-    n_env, n_agents = pos.shape[0], pos.shape[1]
-    cap = max_cand + max_neighbors + 1
-    qx = np.empty(cap)
-    qy = np.empty(cap)
-    dx = np.empty(cap)
-    dy = np.empty(cap)
-    pqx = np.empty(cap)
-    pqy = np.empty(cap)
-    pdx = np.empty(cap)
-    pdy = np.empty(cap)
-    ob_id = np.empty(max_cand + 1, dtype=np.int64)
-    ob_d = np.empty(max_cand + 1)
-    ag_id = np.empty(max_neighbors + 1, dtype=np.int64)
-    ag_d = np.empty(max_neighbors + 1)
-    nd_sq = neighbor_dist * neighbor_dist
-    for e in range(n_env):
-        lay = env_layout[e]
-        ncols = g_ncols[lay]
-        nrows = g_nrows[lay]
-        cell = g_cell[lay]
-        ox = g_origin[lay, 0]
-        oy = g_origin[lay, 1]
-        poff = g_ptr_off[lay]
-        for i in range(n_agents):
-            if not active[e, i]:
-                out[e, i, 0] = 0.0
-                out[e, i, 1] = 0.0
-                continue
-            px = pos[e, i, 0]
-            py = pos[e, i, 1]
-            vx = vel[e, i, 0]
-            vy = vel[e, i, 1]
-            r = radii[e, i]
-            # -- obstacle neighbours
-            n_ob = 0
-            if ncols > 0:
-                col = int(np.floor((px - ox) / cell))
-                row = int(np.floor((py - oy) / cell))
-                if 0 <= col < ncols and 0 <= row < nrows:
-                    rng = tau_o * vmax[e, i] + r
-                    rng_sq = rng * rng
-                    k = poff + row * ncols + col
-                    for it in range(g_ptr[k], g_ptr[k + 1]):
-                        ed = g_items[it]
-                        b = nxt[ed]
-                        ax_ = point[ed, 0]
-                        ay_ = point[ed, 1]
-                        bx_ = point[b, 0]
-                        by_ = point[b, 1]
-                        if left_of(ax_, ay_, bx_, by_, px, py) >= 0.0:
-                            continue
-                        d = dist_sq_point_segment(ax_, ay_, bx_, by_, px, py)
-                        if d >= rng_sq:
-                            continue
-                        m = n_ob
-                        while m > 0 and (
-                            d < ob_d[m - 1] - TIE_EPS * ob_d[m - 1]
-                            or (
-                                d <= ob_d[m - 1] + TIE_EPS * ob_d[m - 1]
-                                and _tree_before(
-                                    ed,
-                                    ob_id[m - 1],
-                                    px,
-                                    py,
-                                    point,
-                                    nxt,
-                                    tree_left,
-                                    tree_right,
-                                    tree_parent,
-                                    tree_depth,
-                                )
-                            )
-                        ):
-                            ob_d[m] = ob_d[m - 1]
-                            ob_id[m] = ob_id[m - 1]
-                            m -= 1
-                        ob_d[m] = d
-                        ob_id[m] = ed
-                        n_ob += 1
-            # -- agent neighbours: the max_neighbors nearest, strictly within neighbor_dist
-            n_ag = 0
-            range_sq = nd_sq
-            if max_neighbors > 0:
-                for j in range(n_agents):
-                    if j == i or not active[e, j] or not visible[e, j]:
-                        continue
-                    ddx_ = pos[e, j, 0] - px
-                    ddy_ = pos[e, j, 1] - py
-                    d = ddx_ * ddx_ + ddy_ * ddy_
-                    if d < range_sq:
-                        if n_ag < max_neighbors:
-                            n_ag += 1
-                        m = n_ag - 1
-                        while m != 0 and d < ag_d[m - 1]:
-                            ag_d[m] = ag_d[m - 1]
-                            ag_id[m] = ag_id[m - 1]
-                            m -= 1
-                        ag_d[m] = d
-                        ag_id[m] = j
-                        if n_ag == max_neighbors:
-                            range_sq = ag_d[n_ag - 1]
-            # -- half-planes
-            n_lines = obstacle_lines(
-                px, py, vx, vy, r, tau_o, ob_id, n_ob, point, nxt, prv, udir, convex, qx, qy, dx, dy
+
+@njit(cache=True, error_model="numpy")
+def pref_toward_goals(pos, goals, agent_f, flags, pref):
+    """CrowdNav's preferred velocity: ``g - p``, scaled to ``pref_speed`` when longer."""
+    for e in range(pos.shape[0]):
+        for i in range(pos.shape[1]):
+            gx = goals[e, i, 0] - pos[e, i, 0]
+            gy = goals[e, i, 1] - pos[e, i, 1]
+            d = math.sqrt(gx * gx + gy * gy)
+            s = agent_f[e, i, 2]
+            if d > s:
+                gx *= s / d
+                gy *= s / d
+            if not flags[e, i, 0]:
+                gx = 0.0
+                gy = 0.0
+            pref[e, i, 0] = gx
+            pref[e, i, 1] = gy
+
+
+@njit(cache=True, error_model="numpy")
+def advance(
+    pos,
+    vel,
+    goals,
+    agent_f,
+    flags,
+    alpha,
+    use_alpha,
+    env_layout,
+    obs_f,
+    obs_i,
+    grid_f,
+    grid_i,
+    cell_ptr,
+    cell_items,
+    params_f,
+    max_neighbors,
+    max_cand,
+    contact_guard,
+    n_steps,
+    pref,
+    new_vel,
+):
+    """``n_steps`` full crowd steps in place: preferred velocity toward ``goals``, ORCA, the
+    contact guard (if set), then ``p <- p + v dt`` (``vel`` gets the velocity travelled)."""
+    scratch = _scratch(max_cand, max_neighbors, pos.shape[1])
+    dt = params_f[3]
+    for _ in range(n_steps):
+        pref_toward_goals(pos, goals, agent_f, flags, pref)
+        for e in range(pos.shape[0]):
+            env_velocities(
+                e,
+                pos,
+                vel,
+                pref,
+                agent_f,
+                flags,
+                alpha,
+                use_alpha,
+                env_layout[e],
+                obs_f,
+                obs_i,
+                grid_f,
+                grid_i,
+                cell_ptr,
+                cell_items,
+                params_f,
+                max_neighbors,
+                scratch,
+                new_vel,
             )
-            num_obst = n_lines
-            for k in range(n_ag):
-                j = ag_id[k]
-                a = alpha[e, i, j] if use_alpha else 0.5
-                ok, lqx, lqy, ldx, ldy = agent_line(
-                    px,
-                    py,
-                    vx,
-                    vy,
-                    r,
-                    pos[e, j, 0],
-                    pos[e, j, 1],
-                    vel[e, j, 0],
-                    vel[e, j, 1],
-                    radii[e, j],
-                    tau,
-                    dt,
-                    a,
+            if contact_guard:
+                guard_env(
+                    e,
+                    pos,
+                    new_vel,
+                    agent_f,
+                    flags,
+                    params_f,
+                    env_layout[e],
+                    obs_f,
+                    obs_i,
+                    grid_f,
+                    grid_i,
+                    cell_ptr,
+                    cell_items,
+                    6,
                 )
-                if ok:
-                    qx[n_lines] = lqx
-                    qy[n_lines] = lqy
-                    dx[n_lines] = ldx
-                    dy[n_lines] = ldy
-                    n_lines += 1
-            # -- linear programs
-            vm = vmax[e, i]
-            fail, rx, ry = lp2(qx, qy, dx, dy, n_lines, vm, pref[e, i, 0], pref[e, i, 1], False)
-            if fail < n_lines:
-                rx, ry = lp3(
-                    qx, qy, dx, dy, n_lines, num_obst, fail, vm, rx, ry, pqx, pqy, pdx, pdy
-                )
-            out[e, i, 0] = rx
-            out[e, i, 1] = ry
+        for e in range(pos.shape[0]):
+            for i in range(pos.shape[1]):
+                vel[e, i, 0] = new_vel[e, i, 0]
+                vel[e, i, 1] = new_vel[e, i, 1]
+                pos[e, i, 0] += new_vel[e, i, 0] * dt
+                pos[e, i, 1] += new_vel[e, i, 1] * dt

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from heronav.crowd.contact import guard_contacts
 from heronav.crowd.kernel import orca_batch
 from heronav.crowd.obstacles import ObstacleSet
 from heronav.crowd.params import OrcaParams
@@ -15,20 +16,32 @@ from heronav.crowd.params import OrcaParams
 
 @dataclass(frozen=True)
 class PackedObstacles:
-    """Several layouts' obstacles concatenated for the kernel (global vertex ids)."""
+    """Several layouts' obstacles concatenated for the kernels (global vertex ids).
 
-    arrays: tuple
-    grid: tuple
+    * ``obs_f[v] = (x, y, ux, uy)``: vertex and unit direction of the edge leaving it;
+    * ``obs_i[v] = (next, prev, convex, tree_left, tree_right, tree_parent, tree_depth)``;
+    * ``grid_f[l] = (origin_x, origin_y, cell)``, ``grid_i[l] = (ncols, nrows, ptr_offset)``:
+      layout ``l``'s cell grid, whose cell ``k`` lists ``cell_items[cell_ptr[off + k]:
+      cell_ptr[off + k + 1]]``; ``max_cand`` is the longest list.
+    """
+
+    obs_f: np.ndarray
+    obs_i: np.ndarray
+    grid_f: np.ndarray
+    grid_i: np.ndarray
+    cell_ptr: np.ndarray
+    cell_items: np.ndarray
     max_cand: int
+
+    @property
+    def kernel_args(self) -> tuple:
+        return (self.obs_f, self.obs_i, self.grid_f, self.grid_i, self.cell_ptr, self.cell_items)
 
 
 def pack_obstacles(sets: Sequence[ObstacleSet], range_m: float) -> PackedObstacles:
     """Concatenate obstacle sets (one per layout) with their cell lists for ``range_m``."""
-    pts, nxt, prv, udir, cvx, tl, tr, tp, td = [], [], [], [], [], [], [], [], []
-    origin, cell, ncols, nrows, ptr_off, ptrs, items = [], [], [], [], [], [], []
-    v_off = 0
-    p_off = 0
-    i_off = 0
+    obs_f, obs_i, grid_f, grid_i, ptrs, items = [], [], [], [], [], []
+    v_off = p_off = i_off = 0
     max_cand = 0
     for s in sets:
         c = s.cell_lists(range_m)
@@ -36,20 +49,22 @@ def pack_obstacles(sets: Sequence[ObstacleSet], range_m: float) -> PackedObstacl
         def shift(a, off=v_off):
             return np.where(a >= 0, a + off, -1)
 
-        pts.append(s.point)
-        nxt.append(s.next + v_off)
-        prv.append(s.prev + v_off)
-        udir.append(s.unit_dir)
-        cvx.append(s.convex)
-        tl.append(shift(s.tree_left))
-        tr.append(shift(s.tree_right))
-        tp.append(shift(s.tree_parent))
-        td.append(s.tree_depth)
-        origin.append(c.origin)
-        cell.append(c.cell_size)
-        ncols.append(c.ncols)
-        nrows.append(c.nrows)
-        ptr_off.append(p_off)
+        obs_f.append(np.column_stack([s.point, s.unit_dir]).reshape(-1, 4))
+        obs_i.append(
+            np.column_stack(
+                [
+                    s.next + v_off,
+                    s.prev + v_off,
+                    s.convex.astype(np.int64),
+                    shift(s.tree_left),
+                    shift(s.tree_right),
+                    shift(s.tree_parent),
+                    s.tree_depth,
+                ]
+            ).reshape(-1, 7)
+        )
+        grid_f.append((c.origin[0], c.origin[1], c.cell_size))
+        grid_i.append((c.ncols, c.nrows, p_off))
         ptrs.append(c.ptr + i_off)
         items.append(c.items + v_off)
         if c.ptr.size > 1:
@@ -57,33 +72,15 @@ def pack_obstacles(sets: Sequence[ObstacleSet], range_m: float) -> PackedObstacl
         v_off += s.num_vertices
         p_off += c.ptr.size
         i_off += c.items.size
-
-    def cat(parts, dtype, shape=(0,)):
-        return (
-            np.ascontiguousarray(np.concatenate(parts).astype(dtype)) if parts else np.zeros(shape)
-        )
-
-    arrays = (
-        cat(pts, np.float64).reshape(-1, 2),
-        cat(nxt, np.int64),
-        cat(prv, np.int64),
-        cat(udir, np.float64).reshape(-1, 2),
-        cat(cvx, np.bool_),
-        cat(tl, np.int64),
-        cat(tr, np.int64),
-        cat(tp, np.int64),
-        cat(td, np.int64),
+    return PackedObstacles(
+        np.ascontiguousarray(np.concatenate(obs_f), dtype=np.float64),
+        np.ascontiguousarray(np.concatenate(obs_i), dtype=np.int64),
+        np.asarray(grid_f, dtype=np.float64).reshape(-1, 3),
+        np.asarray(grid_i, dtype=np.int64).reshape(-1, 3),
+        np.ascontiguousarray(np.concatenate(ptrs), dtype=np.int64),
+        np.ascontiguousarray(np.concatenate(items), dtype=np.int64),
+        max_cand,
     )
-    grid = (
-        np.asarray(origin, dtype=np.float64).reshape(-1, 2),
-        np.asarray(cell, dtype=np.float64),
-        np.asarray(ncols, dtype=np.int64),
-        np.asarray(nrows, dtype=np.int64),
-        np.asarray(ptr_off, dtype=np.int64),
-        cat(ptrs, np.int64),
-        cat(items, np.int64),
-    )
-    return PackedObstacles(arrays, grid, max_cand)
 
 
 class ObstacleBatch:
@@ -162,9 +159,116 @@ def orca_velocities(
         ValueError: wrong shapes, non-finite values, non-positive radii, negative speeds, or
             responsibilities outside [0, 1]; the message names the argument.
     """
-    params = OrcaParams() if params is None else params
-    if not isinstance(params, OrcaParams):
-        raise ValueError(f"params must be an OrcaParams, got {type(params).__name__}")
+    params = _check_params(params)
+    ag = prepare_agents(
+        positions, velocities, pref_velocities, radii, max_speeds, responsibility, active, visible
+    )
+    out = _velocities(ag, obstacles, params)
+    return out[0] if ag.single else out
+
+
+def _velocities(ag: Agents, obstacles, params: OrcaParams) -> np.ndarray:
+    batch_obs = _resolve_obstacles(obstacles, ag.n_env)
+    packed = batch_obs.packed(_range_key(params, ag.agent_f[..., 1], ag.agent_f[..., 0]))
+    out = np.empty_like(ag.pos)
+    orca_batch(
+        ag.pos,
+        ag.vel,
+        ag.pref,
+        ag.agent_f,
+        ag.flags,
+        ag.alpha,
+        ag.use_alpha,
+        _env_layout(batch_obs, ag.n_env),
+        *packed.kernel_args,
+        params_array(params),
+        int(params.max_neighbors),
+        packed.max_cand,
+        out,
+    )
+    return out
+
+
+def _resolve_obstacles(obstacles, n_env: int) -> ObstacleBatch:
+    if obstacles is None:
+        return _shared_batch(_EMPTY)
+    if isinstance(obstacles, ObstacleBatch):
+        return obstacles
+    if isinstance(obstacles, ObstacleSet):
+        return _shared_batch(obstacles)
+    return ObstacleBatch(list(obstacles))
+
+
+def _env_layout(batch_obs: ObstacleBatch, n_env: int) -> np.ndarray:
+    env_layout = batch_obs.env_layout
+    if env_layout.shape[0] == 1 and n_env != 1:
+        env_layout = np.zeros(n_env, dtype=np.int64)
+    if env_layout.shape[0] != n_env:
+        raise ValueError(
+            f"obstacles: {env_layout.shape[0]} layouts given for {n_env} envs (expected one "
+            "ObstacleSet for all envs, or one per env)"
+        )
+    return env_layout
+
+
+def _range_key(params: OrcaParams, max_speeds, radii) -> float:
+    """Cell lists cover the largest obstacle range of a call, rounded up to limit rebuilds."""
+    reach = params.time_horizon_obst * float(np.max(max_speeds, initial=0.0))
+    reach += float(np.max(radii, initial=0.0))
+    return math.ceil(reach * 2.0) / 2.0
+
+
+def params_array(params: OrcaParams, contact_slack_m: float = 1e-3) -> np.ndarray:
+    """``params_f`` of the kernels: neighbor_dist, tau, tau_o, dt, contact slack."""
+    return np.array(
+        [
+            params.neighbor_dist,
+            params.time_horizon,
+            params.time_horizon_obst,
+            params.time_step,
+            contact_slack_m,
+        ]
+    )
+
+
+def _shared_batch(obstacles: ObstacleSet) -> ObstacleBatch:
+    cached = getattr(obstacles, "_shared_batch", None)
+    if cached is None:
+        cached = ObstacleBatch([obstacles], np.zeros(1, dtype=np.int64))
+        obstacles._shared_batch = cached
+    return cached
+
+
+@dataclass(frozen=True)
+class Agents:
+    """Validated agent arrays with a leading env axis (``single``: the caller gave one env)."""
+
+    single: bool
+    pos: np.ndarray
+    vel: np.ndarray
+    pref: np.ndarray
+    agent_f: np.ndarray  # (E, N, 3): radius, max speed, preferred speed
+    flags: np.ndarray  # (E, N, 2): active, visible
+    alpha: np.ndarray
+    use_alpha: bool
+
+    @property
+    def n_env(self) -> int:
+        return int(self.pos.shape[0])
+
+
+def prepare_agents(
+    positions,
+    velocities,
+    pref_velocities,
+    radii,
+    max_speeds,
+    responsibility,
+    active,
+    visible,
+    pref_speeds=None,
+) -> Agents:
+    """Validate and batch agent arrays; ``ValueError`` names the offending argument."""
     pos0 = np.asarray(positions)
     if pos0.ndim == 2:
         single = True
@@ -221,56 +325,26 @@ def orca_velocities(
         alpha = np.ascontiguousarray(alpha)
         use_alpha = True
 
-    if obstacles is None:
-        batch_obs = ObstacleBatch([_EMPTY], np.zeros(lead[0], dtype=np.int64))
-    elif isinstance(obstacles, ObstacleBatch):
-        batch_obs = obstacles
-    elif isinstance(obstacles, ObstacleSet):
-        batch_obs = _shared_batch(obstacles)
-    else:
-        batch_obs = ObstacleBatch(list(obstacles))
-    env_layout = batch_obs.env_layout
-    if batch_obs.env_layout.shape[0] == 1 and lead[0] != 1:
-        env_layout = np.zeros(lead[0], dtype=np.int64)
-    if env_layout.shape[0] != lead[0]:
-        raise ValueError(
-            f"obstacles: {env_layout.shape[0]} layouts given for {lead[0]} envs (expected one "
-            "ObstacleSet for all envs, or one per env)"
-        )
-    # cell lists cover the largest obstacle range of the call, rounded up to limit rebuilds
-    max_range = params.time_horizon_obst * float(vmax.max(initial=0.0)) + float(rad.max())
-    packed = batch_obs.packed(math.ceil(max_range * 2.0) / 2.0)
-    out = np.empty_like(pos)
-    orca_batch(
+    pspeed = vmax if pref_speeds is None else batch("pref_speeds", pref_speeds, ())
+    if np.any(pspeed < 0):
+        raise ValueError("pref_speeds: every preferred speed must be >= 0")
+    return Agents(
+        single,
         pos,
         vel,
         pref,
-        rad,
-        vmax,
-        act,
-        vis,
+        np.ascontiguousarray(np.stack([rad, vmax, pspeed], axis=-1)),
+        np.ascontiguousarray(np.stack([act, vis], axis=-1)),
         alpha,
         use_alpha,
-        env_layout,
-        *packed.arrays,
-        *packed.grid,
-        packed.max_cand,
-        float(params.neighbor_dist),
-        int(params.max_neighbors),
-        float(params.time_horizon),
-        float(params.time_horizon_obst),
-        float(params.time_step),
-        out,
     )
-    return out[0] if single else out
 
 
-def _shared_batch(obstacles: ObstacleSet) -> ObstacleBatch:
-    cached = getattr(obstacles, "_shared_batch", None)
-    if cached is None:
-        cached = ObstacleBatch([obstacles], np.zeros(1, dtype=np.int64))
-        obstacles._shared_batch = cached
-    return cached
+def _check_params(params) -> OrcaParams:
+    params = OrcaParams() if params is None else params
+    if not isinstance(params, OrcaParams):
+        raise ValueError(f"params must be an OrcaParams, got {type(params).__name__}")
+    return params
 
 
 def step(
@@ -285,19 +359,33 @@ def step(
     *,
     active=None,
     visible=None,
+    contact_guard: bool = True,
+    contact_slack_m: float = 1e-3,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """One RVO2 ``doStep``: new velocities, then ``p <- p + v dt``. Returns ``(pos, vel)``."""
-    params = OrcaParams() if params is None else params
-    v_new = orca_velocities(
-        positions,
-        velocities,
-        pref_velocities,
-        radii,
-        max_speeds,
-        obstacles,
-        params,
-        responsibility,
-        active=active,
-        visible=visible,
+    """One ORCA step: new velocities, then ``p <- p + v dt``. Returns ``(pos, vel)``.
+
+    With ``contact_guard=False`` this is exactly RVO2's ``doStep``. With the guard (default),
+    agents whose move would end it interpenetrating another body (by more than
+    ``contact_slack_m``) or an obstacle edge have their step shortened
+    (:mod:`heronav.crowd.contact`); the returned velocity is the one actually travelled.
+    """
+    params = _check_params(params)
+    ag = prepare_agents(
+        positions, velocities, pref_velocities, radii, max_speeds, responsibility, active, visible
     )
-    return np.asarray(positions, dtype=np.float64) + v_new * params.time_step, v_new
+    v_new = _velocities(ag, obstacles, params)
+    if contact_guard:
+        batch_obs = _resolve_obstacles(obstacles, ag.n_env)
+        packed = batch_obs.packed(_range_key(params, ag.agent_f[..., 1], ag.agent_f[..., 0]))
+        guard_contacts(
+            ag.pos,
+            v_new,
+            ag.agent_f,
+            ag.flags,
+            params_array(params, contact_slack_m),
+            _env_layout(batch_obs, ag.n_env),
+            *packed.kernel_args,
+            6,
+        )
+    new_pos = ag.pos + v_new * params.time_step
+    return (new_pos[0], v_new[0]) if ag.single else (new_pos, v_new)

@@ -1,0 +1,127 @@
+"""A stateful batch of crowds stepped by one compiled call (the simulator's fast path)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from heronav.crowd.kernel import advance
+from heronav.crowd.obstacles import ObstacleSet
+from heronav.crowd.orca import (
+    ObstacleBatch,
+    _check_params,
+    _env_layout,
+    _range_key,
+    _resolve_obstacles,
+    params_array,
+    prepare_agents,
+)
+from heronav.crowd.params import OrcaParams
+
+
+class Crowd:
+    """``E`` crowds of up to ``N`` agents walking toward their goals by ORCA.
+
+    Arrays are validated once here; :meth:`step` is then a single compiled call that, for every
+    env, sets each preferred velocity toward the goal (CrowdNav's rule: ``g - p`` scaled down to
+    the preferred speed), runs ORCA (with the Nash split when ``responsibility`` is given), the
+    contact guard (:mod:`heronav.crowd.contact`), and integrates ``p <- p + v dt``.
+
+    ``positions``, ``velocities`` and ``goals`` are live arrays (shape ``(N, 2)`` for one env,
+    ``(E, N, 2)`` for a batch): assign into them (``crowd.goals[...] = g``) to route agents.
+    """
+
+    def __init__(
+        self,
+        positions,
+        goals,
+        *,
+        radii=0.3,
+        max_speeds=1.0,
+        pref_speeds=None,
+        velocities=None,
+        obstacles: ObstacleSet | ObstacleBatch | None = None,
+        params: OrcaParams | None = None,
+        responsibility=None,
+        active=None,
+        visible=None,
+        contact_guard: bool = True,
+        contact_slack_m: float = 1e-3,
+    ) -> None:
+        self.params = _check_params(params)
+        pos = np.asarray(positions, dtype=np.float64)
+        shape = pos.shape[:-1]
+        vel = np.zeros(pos.shape) if velocities is None else velocities
+        ag = prepare_agents(
+            pos,
+            vel,
+            np.zeros(pos.shape),
+            np.broadcast_to(np.asarray(radii, dtype=np.float64), shape),
+            np.broadcast_to(np.asarray(max_speeds, dtype=np.float64), shape),
+            responsibility,
+            active,
+            visible,
+            None
+            if pref_speeds is None
+            else np.broadcast_to(np.asarray(pref_speeds, dtype=np.float64), shape),
+        )
+        self._single = ag.single
+        self._pos = ag.pos.copy()
+        self._vel = ag.vel.copy()
+        self._pref = np.zeros_like(self._pos)
+        self._new_vel = np.zeros_like(self._pos)
+        g = np.asarray(goals, dtype=np.float64)
+        if g.shape != pos.shape or not np.all(np.isfinite(g)):
+            raise ValueError(f"goals: expected finite values of shape {pos.shape}, got {g.shape}")
+        self._goals = np.ascontiguousarray(g[None] if self._single else g).copy()
+        self._agent_f = ag.agent_f
+        self._flags = ag.flags
+        self._alpha = ag.alpha
+        self._use_alpha = ag.use_alpha
+        batch_obs = _resolve_obstacles(obstacles, ag.n_env)
+        self._env_layout = _env_layout(batch_obs, ag.n_env)
+        self._packed = batch_obs.packed(
+            _range_key(self.params, self._agent_f[..., 1], self._agent_f[..., 0])
+        )
+        self._params_f = params_array(self.params, contact_slack_m)
+        self.contact_guard = bool(contact_guard)
+
+    def _view(self, arr: np.ndarray) -> np.ndarray:
+        return arr[0] if self._single else arr
+
+    @property
+    def positions(self) -> np.ndarray:
+        return self._view(self._pos)
+
+    @property
+    def velocities(self) -> np.ndarray:
+        return self._view(self._vel)
+
+    @property
+    def goals(self) -> np.ndarray:
+        return self._view(self._goals)
+
+    @property
+    def pref_velocities(self) -> np.ndarray:
+        """The preferred velocities of the last step."""
+        return self._view(self._pref)
+
+    def step(self, n_steps: int = 1) -> None:
+        """Advance every env by ``n_steps`` time steps (one compiled call)."""
+        advance(
+            self._pos,
+            self._vel,
+            self._goals,
+            self._agent_f,
+            self._flags,
+            self._alpha,
+            self._use_alpha,
+            self._env_layout,
+            *self._packed.kernel_args,
+            self._params_f,
+            int(self.params.max_neighbors),
+            self._packed.max_cand,
+            self.contact_guard,
+            int(n_steps),
+            self._pref,
+            self._new_vel,
+        )
