@@ -65,14 +65,15 @@ class Crowd:
             else np.broadcast_to(np.asarray(pref_speeds, dtype=np.float64), shape),
         )
         self._single = ag.single
-        self._pos = ag.pos.copy()
-        self._vel = ag.vel.copy()
-        self._pref = np.zeros_like(self._pos)
-        self._new_vel = np.zeros_like(self._pos)
         g = np.asarray(goals, dtype=np.float64)
         if g.shape != pos.shape or not np.all(np.isfinite(g)):
             raise ValueError(f"goals: expected finite values of shape {pos.shape}, got {g.shape}")
-        self._goals = np.ascontiguousarray(g[None] if self._single else g).copy()
+        # one array for the kernel: positions, velocities, goals, preferred and new velocities
+        self._state = np.zeros((5,) + ag.pos.shape)
+        self._state[0] = ag.pos
+        self._state[1] = ag.vel
+        self._state[2] = g[None] if self._single else g
+        self._pos, self._vel, self._goals, self._pref = self._state[:4]
         self._agent_f = ag.agent_f
         self._flags = ag.flags
         self._alpha = ag.alpha
@@ -83,7 +84,18 @@ class Crowd:
             _range_key(self.params, self._agent_f[..., 1], self._agent_f[..., 0])
         )
         self._params_f = params_array(self.params, contact_slack_m)
-        self.contact_guard = bool(contact_guard)
+        self._settings = np.array(
+            [self.params.max_neighbors, self._packed.max_cand, bool(contact_guard), 1],
+            dtype=np.int64,
+        )
+        self._kernel_obstacles = self._packed.kernel_args
+        self._n_steps = 1
+        e, n = self._pos.shape[:2]
+        # neighbour history: the others of each agent, in index order to start with
+        others = np.array([[j for j in range(n) if j != i] for i in range(n)], dtype=np.int64)
+        self._nb_order = np.ascontiguousarray(
+            np.broadcast_to(others.reshape(n, max(n - 1, 0)), (e, n, max(n - 1, 0)))
+        ).copy()
 
     def _view(self, arr: np.ndarray) -> np.ndarray:
         return arr[0] if self._single else arr
@@ -105,23 +117,30 @@ class Crowd:
         """The preferred velocities of the last step."""
         return self._view(self._pref)
 
+    @property
+    def contact_guard(self) -> bool:
+        """Whether steps are shortened to prevent contacts (:mod:`heronav.crowd.contact`)."""
+        return bool(self._settings[2])
+
+    @contact_guard.setter
+    def contact_guard(self, value: bool) -> None:
+        self._settings[2] = bool(value)
+
     def step(self, n_steps: int = 1) -> None:
         """Advance every env by ``n_steps`` time steps (one compiled call)."""
+        if n_steps != self._n_steps:
+            if n_steps < 1:
+                raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+            self._settings[3] = self._n_steps = int(n_steps)
         advance(
-            self._pos,
-            self._vel,
-            self._goals,
+            self._state,
             self._agent_f,
             self._flags,
             self._alpha,
             self._use_alpha,
             self._env_layout,
-            *self._packed.kernel_args,
+            *self._kernel_obstacles,
             self._params_f,
-            int(self.params.max_neighbors),
-            self._packed.max_cand,
-            self.contact_guard,
-            int(n_steps),
-            self._pref,
-            self._new_vel,
+            self._settings,
+            self._nb_order,
         )

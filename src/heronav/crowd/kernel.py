@@ -79,6 +79,69 @@ def _scratch(max_cand, max_neighbors, n_agents):
 
 
 @njit(cache=True, error_model="numpy")
+def _selected_neighbours(e, i, pos, flags, nd_sq, max_neighbors, cand_d, cand_id, ag_id):
+    """Agent neighbours without history: gather candidates, then select smallest-first (the
+    first of equals wins, as in RVO2's insertion). Returns the count written to ``ag_id``."""
+    px = pos[e, i, 0]
+    py = pos[e, i, 1]
+    n_c = 0
+    for j in range(pos.shape[1]):
+        if j == i or not flags[e, j, 0] or not flags[e, j, 1]:
+            continue
+        ddx = pos[e, j, 0] - px
+        ddy = pos[e, j, 1] - py
+        d = ddx * ddx + ddy * ddy
+        if d < nd_sq:
+            cand_d[n_c] = d
+            cand_id[n_c] = j
+            n_c += 1
+    n_ag = min(max_neighbors, n_c)
+    for t in range(n_ag):
+        best = 0
+        bd = math.inf
+        for u in range(n_c):
+            if cand_d[u] < bd:
+                bd = cand_d[u]
+                best = u
+        ag_id[t] = cand_id[best]
+        cand_d[best] = math.inf
+    return n_ag
+
+
+@njit(cache=True, error_model="numpy")
+def _ordered_neighbours(e, i, pos, flags, nb_order, nd_sq, max_neighbors, cand_d, cand_id, ag_id):
+    """Agent neighbours with history: ``nb_order[e, i]`` lists the other agents by their
+    distance at the previous step; an insertion sort of the new distances in that order is
+    nearly free of moves and its branches predictable. The order is written back. The result
+    equals RVO2's (the nearest within range, ascending) except for the order of exact ties."""
+    px = pos[e, i, 0]
+    py = pos[e, i, 1]
+    m = pos.shape[1] - 1
+    for t in range(m):
+        j = nb_order[e, i, t]
+        if flags[e, j, 0] and flags[e, j, 1]:
+            ddx = pos[e, j, 0] - px
+            ddy = pos[e, j, 1] - py
+            d = ddx * ddx + ddy * ddy
+        else:
+            d = math.inf
+        k = t
+        while k > 0 and cand_d[k - 1] > d:
+            cand_d[k] = cand_d[k - 1]
+            cand_id[k] = cand_id[k - 1]
+            k -= 1
+        cand_d[k] = d
+        cand_id[k] = j
+    n_ag = 0
+    for t in range(m):
+        nb_order[e, i, t] = cand_id[t]
+        if n_ag < max_neighbors and cand_d[t] < nd_sq:
+            ag_id[n_ag] = cand_id[t]
+            n_ag += 1
+    return n_ag
+
+
+@njit(cache=True, error_model="numpy")
 def env_velocities(
     e,
     pos,
@@ -97,10 +160,16 @@ def env_velocities(
     cell_items,
     params_f,
     max_neighbors,
+    nb_order,
+    use_order,
     scratch,
     out,
 ):
-    """New velocities ``out[e, i]`` of env ``e`` (inactive agents get zero)."""
+    """New velocities ``out[e, i]`` of env ``e`` (inactive agents get zero).
+
+    With ``use_order``, ``nb_order[e, i, :N-1]`` holds agent i's other agents in the order of
+    their distance at the previous step, and is updated (:func:`_ordered_neighbours`).
+    """
     lines, ob_d, ob_id, ag_d, ag_id, cand_d, cand_id = scratch
     qx = lines[0]
     qy = lines[1]
@@ -168,31 +237,15 @@ def env_velocities(
                     ob_d[m] = d
                     ob_id[m] = ed
                     n_ob += 1
-        # -- agent neighbours: the max_neighbors nearest, strictly within neighbor_dist.
-        # Candidates are gathered, then selected smallest-first (the first of equals wins, as
-        # in RVO2's insertion); cheaper than insertion, whose branches are unpredictable.
-        n_c = 0
-        for j in range(n_agents):
-            if j == i or not flags[e, j, 0] or not flags[e, j, 1]:
-                continue
-            ddx = pos[e, j, 0] - px
-            ddy = pos[e, j, 1] - py
-            d = ddx * ddx + ddy * ddy
-            if d < nd_sq:
-                cand_d[n_c] = d
-                cand_id[n_c] = j
-                n_c += 1
-        n_ag = min(max_neighbors, n_c)
-        for t in range(n_ag):
-            best = 0
-            bd = math.inf
-            for u in range(n_c):
-                if cand_d[u] < bd:
-                    bd = cand_d[u]
-                    best = u
-            ag_d[t] = bd
-            ag_id[t] = cand_id[best]
-            cand_d[best] = math.inf
+        # -- agent neighbours: the max_neighbors nearest, strictly within neighbor_dist
+        if use_order:
+            n_ag = _ordered_neighbours(
+                e, i, pos, flags, nb_order, nd_sq, max_neighbors, cand_d, cand_id, ag_id
+            )
+        else:
+            n_ag = _selected_neighbours(
+                e, i, pos, flags, nd_sq, max_neighbors, cand_d, cand_id, ag_id
+            )
         # -- half-planes: obstacles first, then agents
         n_lines = obstacle_lines(
             px, py, vx, vy, r, tau_o, ob_id, n_ob, obs_f, obs_i, qx, qy, dx, dy
@@ -252,6 +305,7 @@ def orca_batch(
     out,
 ):
     """New velocities ``out[e, i]`` for every env; ``alpha[e, i, j]`` when ``use_alpha``."""
+    nb_order = np.zeros((1, 1, 1), dtype=np.int64)
     scratch = _scratch(max_cand, max_neighbors, pos.shape[1])
     for e in range(pos.shape[0]):
         env_velocities(
@@ -272,6 +326,8 @@ def orca_batch(
             cell_items,
             params_f,
             max_neighbors,
+            nb_order,
+            False,
             scratch,
             out,
         )
@@ -298,9 +354,7 @@ def pref_toward_goals(pos, goals, agent_f, flags, pref):
 
 @njit(cache=True, error_model="numpy")
 def advance(
-    pos,
-    vel,
-    goals,
+    state,
     agent_f,
     flags,
     alpha,
@@ -313,18 +367,25 @@ def advance(
     cell_ptr,
     cell_items,
     params_f,
-    max_neighbors,
-    max_cand,
-    contact_guard,
-    n_steps,
-    pref,
-    new_vel,
+    settings,
+    nb_order,
 ):
-    """``n_steps`` full crowd steps in place: preferred velocity toward ``goals``, ORCA, the
-    contact guard (if set), then ``p <- p + v dt`` (``vel`` gets the velocity travelled)."""
-    scratch = _scratch(max_cand, max_neighbors, pos.shape[1])
+    """Full crowd steps in place (few arguments: the call is made once per simulator step).
+
+    ``state[0..4] = (pos, vel, goals, pref, new_vel)``, each ``(E, N, 2)``;
+    ``settings = (max_neighbors, max_cand, contact_guard, n_steps)``. Per step: preferred
+    velocity toward the goal, ORCA, the contact guard (if set), then ``p <- p + v dt`` (``vel``
+    gets the velocity travelled). ``nb_order`` is the history of :func:`_ordered_neighbours`.
+    """
+    pos = state[0]
+    vel = state[1]
+    goals = state[2]
+    pref = state[3]
+    new_vel = state[4]
+    max_neighbors = settings[0]
+    scratch = _scratch(settings[1], max_neighbors, pos.shape[1])
     dt = params_f[3]
-    for _ in range(n_steps):
+    for _ in range(settings[3]):
         pref_toward_goals(pos, goals, agent_f, flags, pref)
         for e in range(pos.shape[0]):
             env_velocities(
@@ -345,10 +406,12 @@ def advance(
                 cell_items,
                 params_f,
                 max_neighbors,
+                nb_order,
+                True,
                 scratch,
                 new_vel,
             )
-            if contact_guard:
+            if settings[2]:
                 guard_env(
                     e,
                     pos,
