@@ -5,7 +5,8 @@ max speed 1 m/s, neighbor_dist 10, max_neighbors 10, tau = tau_o = 5 s, dt = 0.2
 obstacles and with 40 segments (ten 1.0 x 0.6 m rectangles). Each repetition builds fresh
 simulators and times 100 steps of the same 64 seeded scenarios for every backend; the figures
 are medians over repetitions, interleaved so that machine load hits every backend alike. One
-thread for every backend.
+thread for every backend; times are the CPU time of that thread (``time.thread_time``), so that
+other processes on a shared machine distort the figures less than wall-clock time would.
 
 * ``pyrvo doStep``: RVO2's C++ step alone (the reference of the ratios);
 * ``pyrvo loop``: plus setting preferred velocities from Python, as a simulator must;
@@ -49,7 +50,7 @@ def time_pyrvo(starts, goals, polys) -> tuple[float, float]:
     n = len(starts)
     sim = rvo2_simulator(starts, np.zeros((n, 2)), np.full(n, 0.3), np.ones(n), polys, PARAMS)
     t_step = 0.0
-    t0 = time.perf_counter()
+    t0 = time.thread_time()
     for _ in range(STEPS):
         for i in range(n):
             p = sim.get_agent_position(i)
@@ -58,18 +59,18 @@ def time_pyrvo(starts, goals, polys) -> tuple[float, float]:
             if d > 1.0:
                 dx, dy = dx / d, dy / d
             sim.set_agent_pref_velocity(i, (dx, dy))
-        t1 = time.perf_counter()
+        t1 = time.thread_time()
         sim.do_step()
-        t_step += time.perf_counter() - t1
-    return t_step, time.perf_counter() - t0
+        t_step += time.thread_time() - t1
+    return t_step, time.thread_time() - t0
 
 
 def time_heronav(starts, goals, obstacles) -> float:
     crowd = Crowd(starts, goals, obstacles=obstacles, params=PARAMS, contact_guard=False)
-    t0 = time.perf_counter()
+    t0 = time.thread_time()
     for _ in range(STEPS):
         crowd.step()
-    return time.perf_counter() - t0
+    return time.thread_time() - t0
 
 
 def run(sizes, reps: int, seeds: int = BATCH) -> list[dict]:
