@@ -1,0 +1,170 @@
+"""``heronav predict train|eval``: train and score the STGCN trajectory predictor.
+
+Imports of torch and of the predictor happen inside the handlers, so that building the
+``heronav`` parser stays light.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+from pathlib import Path
+
+DEFAULT_RUNS = "runs/predict"
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``predict`` parser with its ``train`` and ``eval`` subcommands."""
+    p = subparsers.add_parser("predict", help="STGCN pedestrian trajectory predictor")
+    sub = p.add_subparsers(dest="predict_command", metavar="ACTION")
+    p.set_defaults(func=lambda args: (p.print_help(), 0)[1])
+
+    t = sub.add_parser("train", help="train leave-one-out models (resumes from checkpoints)")
+    t.add_argument("--dataset", default="eth_ucy", help="trajectory source (eth_ucy; later sim)")
+    t.add_argument("--test-scene", default="all", help="held-out scene, or 'all' (one run each)")
+    t.add_argument("--epochs", type=int, default=None, help="override TrainConfig.epochs")
+    t.add_argument("--seed", type=int, default=None, help="override TrainConfig.seed")
+    t.add_argument("--config", default=None, help="YAML file of TrainConfig fields")
+    t.add_argument("--out", default=DEFAULT_RUNS, help="runs root; a run is OUT/DATASET/SCENE")
+    t.add_argument(
+        "--ship", action="store_true", help="copy each run's best.pt into the package weights"
+    )
+    t.add_argument("--no-progress", action="store_true", help="no progress bars")
+    t.set_defaults(func=_train)
+
+    e = sub.add_parser("eval", help="ADE/FDE per scene: best-of-K, most likely, const. velocity")
+    e.add_argument("--dataset", default="eth_ucy")
+    e.add_argument("--test-scene", default="all")
+    e.add_argument("--samples", type=int, default=20, help="K of best-of-K")
+    e.add_argument("--seed", type=int, default=0, help="sampling seed")
+    e.add_argument(
+        "--weights",
+        default=None,
+        help="folder with SCENE/best.pt or DATASET_SCENE.pt files; the shipped weights by default",
+    )
+    e.add_argument("--shared-noise", action="store_true", help="one noise draw per trajectory")
+    e.add_argument("--json", action="store_true", help="print one JSON object")
+    e.set_defaults(func=_eval)
+
+
+def _fail(msg: str) -> int:
+    print(f"heronav predict: error: {msg}", file=sys.stderr)
+    return 2
+
+
+def _train(args: argparse.Namespace) -> int:
+    import yaml
+
+    from heronav.predict.config import TrainConfig
+    from heronav.predict.datasets import get_source, resolve_scenes
+    from heronav.predict.predictor import weights_dir
+    from heronav.predict.train import train
+
+    try:
+        source = get_source(args.dataset)
+        scenes = resolve_scenes(source, args.test_scene)
+        data = yaml.safe_load(Path(args.config).read_text()) if args.config else {}
+        if args.epochs is not None:
+            data["epochs"] = args.epochs
+        if args.seed is not None:
+            data["seed"] = args.seed
+        cfg = TrainConfig.from_dict(data or {})
+    except (ValueError, OSError) as exc:
+        return _fail(str(exc))
+    m = cfg.model
+    for scene in scenes:
+        run = Path(args.out) / source.name / scene
+        tr = source.load(scene, "train", obs_len=m.obs_len, pred_len=m.pred_len)
+        va = source.load(scene, "val", obs_len=m.obs_len, pred_len=m.pred_len)
+        print(f"{source.name}/{scene}: {len(tr)} train windows, {len(va)} val windows -> {run}")
+        try:
+            train(
+                tr,
+                va,
+                cfg,
+                run,
+                progress=not args.no_progress,
+                meta={"dataset": source.name, "test_scene": scene, "dt_s": source.dt_s},
+            )
+        except ValueError as exc:
+            return _fail(str(exc))
+        if args.ship:
+            dst = weights_dir() / f"{source.name}_{scene}.pt"
+            shutil.copyfile(run / "best.pt", dst)
+            print(f"shipped {run / 'best.pt'} -> {dst}")
+    return 0
+
+
+def _weights_for(args: argparse.Namespace, dataset: str, scene: str) -> Path:
+    from heronav.predict.predictor import weights_path
+
+    if args.weights is None:
+        return weights_path(scene, dataset)
+    root = Path(args.weights)
+    for cand in (root / scene / "best.pt", root / f"{dataset}_{scene}.pt"):
+        if cand.exists():
+            return cand
+    raise ValueError(f"no weights for {dataset}/{scene} under {root}")
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from heronav.predict.datasets import get_source, resolve_scenes
+    from heronav.predict.evaluate import evaluate
+    from heronav.predict.train import load_weights
+
+    try:
+        source = get_source(args.dataset)
+        scenes = resolve_scenes(source, args.test_scene)
+        if args.samples < 1:
+            raise ValueError(f"--samples {args.samples}: expected >= 1")
+        results = {}
+        for scene in scenes:
+            model = load_weights(_weights_for(args, source.name, scene))
+            c = model.config
+            test = source.load(scene, "test", obs_len=c.obs_len, pred_len=c.pred_len)
+            results[scene] = evaluate(
+                model,
+                test,
+                num_samples=args.samples,
+                seed=args.seed,
+                shared_noise=args.shared_noise,
+            ).to_dict()
+    except ValueError as exc:
+        return _fail(str(exc))
+    keys = ("ade", "fde", "ade_ml", "fde_ml", "ade_cv", "fde_cv")
+    avg = {k: sum(r[k] for r in results.values()) / len(results) for k in keys}
+    if args.json:
+        print(json.dumps({**avg, "samples": args.samples, "scenes": results}))
+        return 0
+    k = args.samples
+    print(f"{source.name}, best-of-{k} (min ADE / min FDE per pedestrian), metres")
+    head = f"{'scene':8} {'windows':>7} {'peds':>6}  {'best-of-' + str(k):>12}  "
+    print(head + f"{'most likely':>12}  {'const. vel.':>12}")
+    for scene, r in results.items():
+        print(
+            f"{scene:8} {r['windows']:7d} {r['pedestrians']:6d}  "
+            f"{r['ade']:5.2f} / {r['fde']:4.2f}  {r['ade_ml']:5.2f} / {r['fde_ml']:4.2f}  "
+            f"{r['ade_cv']:5.2f} / {r['fde_cv']:4.2f}"
+        )
+    print(
+        f"{'average':8} {'':7} {'':6}  {avg['ade']:5.2f} / {avg['fde']:4.2f}  "
+        f"{avg['ade_ml']:5.2f} / {avg['fde_ml']:4.2f}  {avg['ade_cv']:5.2f} / {avg['fde_cv']:4.2f}"
+    )
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Standalone entry: ``python -m heronav.predict.cli predict train ...`` (same arguments)."""
+    parser = argparse.ArgumentParser(prog="heronav")
+    register(parser.add_subparsers(dest="command", metavar="COMMAND"))
+    args = parser.parse_args(argv)
+    if not hasattr(args, "func"):
+        parser.print_help()
+        return 0
+    return int(args.func(args) or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

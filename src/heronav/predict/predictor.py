@@ -1,0 +1,132 @@
+"""Inference API of the STGCN for the navigation policy (paper section 5.1).
+
+The policy calls :meth:`Predictor.predict` (or :meth:`Predictor.sample`) every decision with
+the last ``obs_len`` positions of the N visible pedestrians; no velocities are needed.
+"""
+
+from __future__ import annotations
+
+import warnings
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from heronav.predict.gaussian import displacements_from_noise, to_positions
+from heronav.predict.model import STGCN
+from heronav.predict.train import load_weights
+
+SHIPPED: tuple[str, ...] = ("eth", "hotel", "univ", "zara1", "zara2")
+"""Shipped ETH/UCY leave-one-out models, named by the held-out scene."""
+DEFAULT_WEIGHTS = "eth"
+"""Default model: trained on hotel, univ, zara1, zara2 (not on ETH, whose steps are ~0.67 s)."""
+
+
+def weights_dir() -> Path:
+    """Folder of the shipped ``*.pt`` files."""
+    return Path(str(resources.files("heronav.predict") / "weights"))
+
+
+def weights_path(name: str, dataset: str = "eth_ucy") -> Path:
+    """Path of shipped weights ``name`` (a held-out scene), or ``name`` itself if it is a file."""
+    p = Path(name)
+    if p.suffix == ".pt" and p.exists():
+        return p
+    if name not in SHIPPED:
+        raise ValueError(f"unknown weights {name!r}: expected one of {SHIPPED} or a .pt file")
+    path = weights_dir() / f"{dataset}_{name}.pt"
+    if not path.exists():
+        raise ValueError(f"shipped weights {path} are missing (train with heronav predict train)")
+    return path
+
+
+class Predictor:
+    """Predicts future pedestrian positions from position histories.
+
+    Args:
+        model: a trained :class:`STGCN`.
+        dt_s: time step the model was trained at (ETH/UCY: 0.4 s); histories must use it.
+        compiled: run a frozen TorchScript trace of ``model`` (built on first use; about half
+            the per-call overhead of eager mode; the same numbers, tested).
+    """
+
+    def __init__(self, model: STGCN, *, dt_s: float = 0.4, compiled: bool = True) -> None:
+        self.model = model.eval()
+        self.dt_s = dt_s
+        self.obs_len = model.config.obs_len
+        self.pred_len = model.config.pred_len
+        self.compiled = compiled
+        self._net: torch.nn.Module | None = None
+
+    def _forward(self, h: torch.Tensor) -> torch.Tensor:
+        if not self.compiled:
+            return self.model(h)
+        if self._net is None:
+            example = torch.randn(1, 3, self.obs_len, 2, generator=torch.Generator().manual_seed(0))
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # the trace's shape check is a constant branch
+                traced = torch.jit.trace(self.model, (example,), check_trace=False)
+                self._net = torch.jit.optimize_for_inference(torch.jit.freeze(traced.eval()))
+        return self._net(h)
+
+    @classmethod
+    def load(cls, name: str = DEFAULT_WEIGHTS) -> Predictor:
+        """Load shipped weights by held-out scene name (default :data:`DEFAULT_WEIGHTS`) or path."""
+        return cls(load_weights(weights_path(name)))
+
+    def _check(self, history: np.ndarray) -> torch.Tensor:
+        h = np.asarray(history, dtype=np.float32)
+        if h.ndim != 3 or h.shape[1:] != (self.obs_len, 2):
+            raise ValueError(
+                f"history has shape {h.shape}, expected [N, {self.obs_len}, 2] (oldest first)"
+            )
+        if not np.isfinite(h).all():
+            raise ValueError("history holds non-finite positions")
+        return torch.from_numpy(h)[None]
+
+    @torch.inference_mode()
+    def distribution(self, history: np.ndarray) -> np.ndarray:
+        """Gaussian parameters ``[N, pred_len, 5]`` ``(mu_x, mu_y, sigma_x, sigma_y, rho)`` of the
+        future per-step displacements of each pedestrian."""
+        h = self._check(history)
+        if h.shape[1] == 0:
+            return np.zeros((0, self.pred_len, 5), np.float32)
+        return self._forward(h)[0].numpy()
+
+    @torch.inference_mode()
+    def predict(self, history: np.ndarray) -> np.ndarray:
+        """Most-likely future positions.
+
+        Args:
+            history: ``[N, obs_len, 2]`` positions in metres, oldest first, ``dt_s`` apart, in
+                any fixed world frame. A pedestrian seen for fewer steps can be padded by
+                repeating its earliest position.
+
+        Returns:
+            ``[N, pred_len, 2]`` positions at ``t + dt_s, ..., t + pred_len dt_s``.
+        """
+        h = self._check(history)
+        if h.shape[1] == 0:
+            return np.zeros((0, self.pred_len, 2), np.float32)
+        params = self._forward(h)[0]
+        return to_positions(params[..., :2], h[0, :, -1]).numpy()
+
+    @torch.inference_mode()
+    def sample(
+        self,
+        history: np.ndarray,
+        num_samples: int,
+        rng: np.random.Generator,
+        *,
+        shared_noise: bool = False,
+    ) -> np.ndarray:
+        """``[num_samples, N, pred_len, 2]`` sampled future positions (noise from ``rng``)."""
+        h = self._check(history)
+        n = h.shape[1]
+        if n == 0:
+            return np.zeros((num_samples, 0, self.pred_len, 2), np.float32)
+        params = self._forward(h)[0]
+        steps = 1 if shared_noise else self.pred_len
+        z = torch.from_numpy(rng.standard_normal((num_samples, n, steps, 2)).astype(np.float32))
+        return to_positions(displacements_from_noise(params, z), h[0, :, -1]).numpy()
