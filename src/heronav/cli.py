@@ -10,7 +10,7 @@ import argparse
 import importlib
 import sys
 
-SUBCOMMANDS: tuple[str, ...] = ("heronav.layouts.cli", "heronav.predict.cli")
+SUBCOMMANDS: tuple[str, ...] = ("heronav.layouts.cli", "heronav.predict.cli", "heronav.bench.cli")
 
 
 def build_parser() -> argparse.ArgumentParser:

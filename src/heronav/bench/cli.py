@@ -1,0 +1,132 @@
+"""``heronav eval`` and ``heronav render`` (registered by ``heronav.cli``)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from heronav.sim import EnvConfig, crowd_preset
+
+
+def _config(args: argparse.Namespace) -> EnvConfig:
+    if getattr(args, "config", None):
+        cfg = EnvConfig.from_yaml(args.config)
+    elif args.scenario == "crowd":
+        cfg = crowd_preset(5, args.crowd_rule)
+    else:
+        cfg = EnvConfig().replace(scenario={"split": args.split})
+    if args.humans is not None:
+        cfg = cfg.replace(
+            scenario={
+                "n_humans": args.humans,
+                "max_humans": max(args.humans, cfg.scenario.max_humans),
+            }
+        )
+    if getattr(args, "max_steps", None):
+        cfg = cfg.replace(max_steps=args.max_steps)
+    return cfg.replace(action="continuous")
+
+
+def _add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--policy", choices=["orca", "planner"], default="orca")
+    p.add_argument("--scenario", choices=["crowd", "crowd+env"], default="crowd")
+    p.add_argument("--crowd-rule", choices=["circle_crossing", "square_crossing"],
+                   default="circle_crossing")  # fmt: skip
+    p.add_argument("--split", choices=["train", "val", "test"], default="test",
+                   help="crowd+env: layouts of this split (default test)")  # fmt: skip
+    p.add_argument("--humans", type=int, default=None, help="crowd size")
+    p.add_argument("--max-steps", type=int, default=None, help="truncation (default 50)")
+    p.add_argument(
+        "--responsibility",
+        type=float,
+        default=1.0,
+        help="the robot's ORCA share (1: ORCA*, 0.5: CrowdNav's ORCA robot)",
+    )
+    p.add_argument("--config", default=None, help="an EnvConfig YAML (overrides --scenario)")
+
+
+def register(subparsers: Any) -> None:
+    """Add ``eval`` and ``render`` to the ``heronav`` command line."""
+    p = subparsers.add_parser("eval", help="evaluate a classical policy on the test seeds")
+    _add_common(p)
+    p.add_argument("--episodes", type=int, default=500)
+    p.add_argument("--seed", type=int, default=0, help="first test episode index")
+    p.add_argument("--envs", type=int, default=16, help="sub-envs stepped together")
+    p.add_argument("--out", default=None, help="directory for episodes.csv, config.yaml, summary")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run_eval)
+
+    r = subparsers.add_parser("render", help="record one episode as GIF/MP4 and a figure")
+    _add_common(r)
+    r.add_argument("--seed", type=int, default=0, help="test episode index")
+    r.add_argument("--out", default="episode.gif", help=".gif or .mp4; a .png figure beside it")
+    r.add_argument("--fps", type=int, default=4)
+    r.set_defaults(func=run_render)
+
+
+def _policy(args: argparse.Namespace):
+    from heronav.policies import make_policy
+
+    return make_policy(args.policy, responsibility=args.responsibility)
+
+
+def run_eval(args: argparse.Namespace) -> int:
+    """Evaluate; print the table (or JSON); write rows and the resolved config to ``--out``."""
+    from heronav.bench import evaluate, format_table, summarize, write_rows
+    from heronav.bench.seeds import episode_seeds
+
+    cfg = _config(args)
+    seeds = episode_seeds("test", args.episodes, args.seed)
+    rows = evaluate(_policy(args), cfg, seeds, n_env=args.envs, progress=not args.json)
+    s = summarize(rows)
+    if args.out:
+        out = Path(args.out)
+        write_rows(rows, out / "episodes.csv")
+        cfg.to_yaml(out / "config.yaml")
+        (out / "summary.json").write_text(json.dumps(_clean(s), indent=1))
+    if args.json:
+        keys = ("sr", "co", "cp", "timeout", "as", "ar", "episodes", "sr_low", "sr_high")
+        print(json.dumps({k: _clean(s[k]) for k in keys}))
+    else:
+        print(
+            format_table(s, f"{args.policy} / {cfg.scenario.kind} / {cfg.scenario.n_humans} humans")
+        )
+    return 0
+
+
+def _clean(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items()}
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def run_render(args: argparse.Namespace) -> int:
+    """Record one test episode of the policy: the animation and a Fig. 1 style figure."""
+    from heronav.bench.seeds import episode_seeds
+    from heronav.envs import HeroNavEnv
+    from heronav.envs.render import record, run_episode, trajectory_figure
+    from heronav.sim import OUTCOMES
+
+    cfg = _config(args)
+    env = HeroNavEnv(cfg, render_mode="rgb_array")
+    pol = _policy(args)
+    seed = episode_seeds("test", 1, args.seed)[0]
+    states, infos = run_episode(
+        env, lambda env, obs: pol.actions(env.sim, env.state)[0].astype(np.float32), seed=seed
+    )
+    out = record(env.sim, states, infos, args.out, fps=args.fps)
+    fig = trajectory_figure(
+        env.sim,
+        states,
+        out.with_suffix(".png"),
+        title=f"{args.policy}, seed {seed}: {OUTCOMES[int(infos[-1]['outcome'])]}",
+    )
+    print(f"wrote {out} and {fig} ({len(states) - 1} steps, {OUTCOMES[int(infos[-1]['outcome'])]})")
+    return 0

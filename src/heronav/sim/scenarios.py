@@ -1,0 +1,171 @@
+"""Episode generators (paper sections 4.1, 6.1): CrowdNav's circle and square crossing for the
+``crowd`` setting, and free-space sampling in a layout for ``crowd+env``. Every draw comes from
+the generator passed in (the env's ``np_random``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from heronav.layouts import (
+    Layout,
+    UnreachableError,
+    geodesic_path,
+    sample_free_points,
+    sample_pedestrian_goal,
+    sample_start_goal,
+)
+from heronav.sim.config import EnvConfig
+
+
+def crowdnav_humans(
+    rule: str,
+    n: int,
+    rng: np.random.Generator,
+    *,
+    robot_start: np.ndarray,
+    robot_goal: np.ndarray,
+    radius_m: float,
+    robot_radius_m: float,
+    circle_radius_m: float,
+    square_width_m: float,
+    separation_m: float,
+    v_pref: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """CrowdNav's ``generate_circle_crossing_human`` / ``generate_square_crossing_human``.
+
+    Circle: a uniform angle on the circle plus uniform noise of +-0.5 v_pref on x and y, goal at
+    the antipode; rejected while the start is within ``r_i + r_j + separation`` of any earlier
+    agent's position or goal (the robot first). Square: start uniform in a random half of the
+    square, goal uniform in the other half; start tested against positions, goal against goals.
+
+    Returns:
+        ``(starts, goals)``, each ``(n, 2)``.
+    """
+    pos = [np.asarray(robot_start, dtype=np.float64)]
+    goals = [np.asarray(robot_goal, dtype=np.float64)]
+    radii = [robot_radius_m]
+    for _ in range(n):
+        if rule == "circle_crossing":
+            while True:
+                angle = rng.random() * np.pi * 2
+                px_noise = (rng.random() - 0.5) * v_pref
+                py_noise = (rng.random() - 0.5) * v_pref
+                p = np.array(
+                    [
+                        circle_radius_m * np.cos(angle) + px_noise,
+                        circle_radius_m * np.sin(angle) + py_noise,
+                    ]
+                )
+                lim = radius_m + np.asarray(radii) + separation_m
+                dp = np.linalg.norm(np.asarray(pos) - p, axis=1)
+                dg = np.linalg.norm(np.asarray(goals) - p, axis=1)
+                if not np.any((dp < lim) | (dg < lim)):
+                    break
+            g = -p
+        elif rule == "square_crossing":
+            sign = -1.0 if rng.random() > 0.5 else 1.0
+            while True:
+                p = np.array(
+                    [
+                        rng.random() * square_width_m * 0.5 * sign,
+                        (rng.random() - 0.5) * square_width_m,
+                    ]
+                )
+                lim = radius_m + np.asarray(radii) + separation_m
+                if not np.any(np.linalg.norm(np.asarray(pos) - p, axis=1) < lim):
+                    break
+            while True:
+                g = np.array(
+                    [
+                        rng.random() * square_width_m * 0.5 * -sign,
+                        (rng.random() - 0.5) * square_width_m,
+                    ]
+                )
+                if not np.any(np.linalg.norm(np.asarray(goals) - g, axis=1) < lim):
+                    break
+        else:
+            raise ValueError(f"crowd_rule: {rule!r} is not circle_crossing or square_crossing")
+        pos.append(p)
+        goals.append(g)
+        radii.append(radius_m)
+    return np.asarray(pos[1:]).reshape(n, 2), np.asarray(goals[1:]).reshape(n, 2)
+
+
+def crowdnav_new_goal(cfg: EnvConfig, rng: np.random.Generator) -> np.ndarray:
+    """A new goal for a pedestrian that arrived in the ``crowd`` setting (non-stop humans)."""
+    sc = cfg.scenario
+    if sc.crowd_rule == "circle_crossing":
+        a = rng.random() * 2 * np.pi
+        return sc.circle_radius_m * np.array([np.cos(a), np.sin(a)])
+    return (rng.random(2) - 0.5) * sc.square_width_m
+
+
+def route(
+    layout: Layout, start: np.ndarray, goal: np.ndarray, radius_m: float
+) -> np.ndarray | None:
+    """Geodesic waypoints after the start, goal last; None when unreachable."""
+    try:
+        return geodesic_path(layout, start, goal, radius_m)[1:]
+    except UnreachableError:
+        return None
+
+
+def layout_pedestrian_goal(
+    layout: Layout, rng: np.random.Generator, from_xy: np.ndarray, cfg: EnvConfig
+) -> tuple[np.ndarray, float]:
+    """A new goal and its route for a pedestrian in a layout: ``(waypoints (K, 2), dwell_s)``.
+
+    The goal is an attractor (with a dwell) with probability ``attractor_prob``, else a free point
+    (DESIGN.md "HERO-Sim"). An unreachable goal (rare: snapping) leaves it standing for 1 s.
+    """
+    goal, dwell = sample_pedestrian_goal(
+        layout, rng, from_xy, cfg.crowd.attractor_prob, radius_m=cfg.crowd.radius_m
+    )
+    wp = route(layout, from_xy, goal, cfg.crowd.radius_m)
+    if wp is None:
+        return np.asarray(from_xy, dtype=np.float64)[None].copy(), 1.0
+    return wp, float(dwell)
+
+
+def layout_episode(
+    layout: Layout, rng: np.random.Generator, cfg: EnvConfig, n_humans: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[tuple[np.ndarray, float]]]:
+    """Robot start and goal (free space, geodesic distance in range) and pedestrians.
+
+    Pedestrians start at free points at least ``r_i + r_j + separation`` from the robot's start
+    and goal and from each other, each with a sampled goal and its geodesic route.
+
+    Returns:
+        ``(robot_start, robot_goal, ped_starts (n, 2), routes)``, ``routes[i] = (wp, dwell)``.
+    """
+    sc = cfg.scenario
+    start, goal, _ = sample_start_goal(
+        layout,
+        rng,
+        sc.clearance_m,
+        sc.min_geodesic_m,
+        sc.max_geodesic_m,
+        radius_m=cfg.robot.radius_m,
+    )
+    lim_r = cfg.crowd.radius_m + cfg.robot.radius_m + sc.spawn_separation_m
+    lim_h = 2 * cfg.crowd.radius_m + sc.spawn_separation_m
+    peds: list[np.ndarray] = []
+    tries = 0
+    while len(peds) < n_humans:
+        tries += 1
+        if tries > 200:
+            raise ValueError(
+                f"{layout.name}: cannot place {n_humans} pedestrians with the spawn separation"
+            )
+        for p in sample_free_points(layout, rng, 4 * n_humans, cfg.crowd.radius_m):
+            if len(peds) == n_humans:
+                break
+            if min(np.linalg.norm(p - start), np.linalg.norm(p - goal)) < lim_r:
+                continue
+            if peds and np.min(np.linalg.norm(np.asarray(peds) - p, axis=1)) < lim_h:
+                continue
+            peds.append(p)
+    ped = np.asarray(peds, dtype=np.float64).reshape(n_humans, 2)
+    routes = [layout_pedestrian_goal(layout, rng, p, cfg) for p in ped]
+    return start, goal, ped, routes

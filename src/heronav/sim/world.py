@@ -1,0 +1,429 @@
+"""The HERO-Sim transition ``step(state, action) -> (state, events)``, batched over envs
+(DESIGN.md "HERO-Sim", "Reward, outcome, metrics"; paper sections 3, 4).
+
+A :class:`Simulator` holds what does not change within an episode (config, the layout pool, the
+packed obstacles, the pedestrian personalities); the :class:`~heronav.sim.state.WorldState` holds
+everything that does. The env and the policies' one-step lookahead use the same functions.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+
+import numpy as np
+
+from heronav.crowd import (
+    Crowd,
+    ObstacleBatch,
+    ObstacleSet,
+    OrcaParams,
+    nash_responsibility,
+    personalities,
+)
+from heronav.layouts import Layout, load_layout, splits
+from heronav.sim.actions import robot_motion
+from heronav.sim.collision import pack_segments, sweep_collisions
+from heronav.sim.config import EnvConfig
+from heronav.sim.reward import reward
+from heronav.sim.scenarios import (
+    crowdnav_humans,
+    crowdnav_new_goal,
+    layout_episode,
+    layout_pedestrian_goal,
+)
+from heronav.sim.state import (
+    OUTCOME_COLLISION_HUMAN,
+    OUTCOME_COLLISION_OBSTACLE,
+    OUTCOME_RUNNING,
+    OUTCOME_SUCCESS,
+    OUTCOME_TIMEOUT,
+    WorldState,
+)
+
+
+@dataclass
+class Events:
+    """What happened in one step, per env (all ``(E,)`` arrays).
+
+    Attributes:
+        reward: Eq. 2.
+        outcome: an ``OUTCOMES`` code (0 while running).
+        terminated: goal or collision (a terminal state).
+        truncated: the step limit was reached without a terminal event.
+        d_min: smallest surface distance to any pedestrian during the step (inf: no pedestrian).
+        d_obstacle: smallest clearance of the robot's disc to an obstacle during the step.
+        d_goal: distance to the goal at the end of the step.
+        collision_human, collision_obstacle, reached_goal: bool.
+        hit_human: index of the pedestrian hit (-1: none); ``t_hit``: fraction of the step at
+            first contact.
+        path_m: distance travelled by the robot this step.
+    """
+
+    reward: np.ndarray
+    outcome: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+    d_min: np.ndarray
+    d_obstacle: np.ndarray
+    d_goal: np.ndarray
+    collision_human: np.ndarray
+    collision_obstacle: np.ndarray
+    reached_goal: np.ndarray
+    hit_human: np.ndarray
+    t_hit: np.ndarray
+    path_m: np.ndarray
+
+
+def layout_pool(cfg: EnvConfig) -> tuple[str, ...]:
+    """The layout names a config draws from (empty for the ``crowd`` setting)."""
+    sc = cfg.scenario
+    if sc.kind == "crowd":
+        return ()
+    if sc.split:
+        names = tuple(splits()[sc.split])
+        return names[: sc.max_layouts] if sc.max_layouts else names
+    return tuple(sc.layouts)
+
+
+def _name_seed(name: str, seed: int) -> int:
+    return int.from_bytes(hashlib.sha256(f"{seed}:{name}".encode()).digest()[:4], "little")
+
+
+class Simulator:
+    """Static context of ``n_env`` HERO-Sim worlds and their batched transition.
+
+    Args:
+        cfg: the env config.
+        n_env: number of worlds stepped together.
+        layouts: preloaded layouts overriding the config's pool (same order as names).
+    """
+
+    def __init__(self, cfg: EnvConfig, n_env: int = 1, layouts: list[Layout] | None = None) -> None:
+        self.cfg = cfg
+        self.n_env = int(n_env)
+        self.n_max = cfg.scenario.max_humans
+        self.layout_names: tuple[str, ...] = (
+            tuple(lay.name for lay in layouts) if layouts is not None else layout_pool(cfg)
+        )
+        n_pool = len(self.layout_names)
+        self._layouts: list[Layout | None] = (
+            list(layouts) if layouts is not None else [None] * n_pool
+        )
+        self._sets: list[ObstacleSet | None] = [None] * n_pool
+        self._segs: list[np.ndarray] = [np.zeros((0, 2, 2))] * n_pool
+        self._single_batches: dict[int, ObstacleBatch] = {}
+        self._pool_batch: ObstacleBatch | None = None
+        self.orca_params = OrcaParams(time_step=cfg.dt_s)
+        self.segments, self.segment_offsets = pack_segments(self._segs)
+        if self.n_env > 1:  # one packed batch over the whole pool, built once
+            for li in range(n_pool):
+                self._load(li)
+            if n_pool:
+                self._pool_batch = ObstacleBatch(
+                    [s for s in self._sets if s is not None], np.zeros(self.n_env, dtype=np.int64)
+                )
+        elif layouts is not None:
+            for li in range(n_pool):
+                self._load(li)
+        n = self.n_max
+        keys = self.layout_names or ("open",)  # personalities per layout, persistent
+        self._alpha = {
+            k: nash_responsibility(
+                personalities(np.arange(n), _name_seed(k, cfg.crowd.personality_seed))
+            )
+            for k in keys
+        }
+        self._crowd: Crowd | None = None
+        self._crowd_key: bytes | None = None
+        self._ei = np.arange(self.n_env)[:, None]
+        self._ni = np.arange(n)[None, :]
+
+    # ------------------------------------------------------------------ layouts
+
+    def _load(self, li: int) -> Layout:
+        lay = self._layouts[li]
+        if lay is None:
+            lay = load_layout(self.layout_names[li])
+            self._layouts[li] = lay
+        if self._sets[li] is None:
+            self._sets[li] = ObstacleSet.from_polygons(lay.obstacle_polygons)
+            self._segs[li] = lay.obstacle_segments()
+            self.segments, self.segment_offsets = pack_segments(self._segs)
+        return lay
+
+    def layout(self, li: int) -> Layout:
+        """Layout ``li`` of the pool (loaded on first use)."""
+        return self._load(int(li))
+
+    def obstacles_for(self, state: WorldState) -> ObstacleBatch | None:
+        """The ORCA obstacles of every env of ``state`` (None in open space)."""
+        if not self.layout_names:
+            return None
+        lay = np.maximum(state.layout, 0)
+        if self._pool_batch is not None:
+            if not np.array_equal(self._pool_batch.env_layout, lay):
+                self._pool_batch.env_layout[:] = lay
+            return self._pool_batch
+        li = int(lay[0])
+        if li not in self._single_batches:
+            self._load(li)
+            self._single_batches[li] = ObstacleBatch([self._sets[li]], np.zeros(1, np.int64))
+        return self._single_batches[li]
+
+    # ------------------------------------------------------------------ episodes
+
+    def new_state(self) -> WorldState:
+        """An all-empty state of the simulator's shape (reset each env before stepping)."""
+        return WorldState.empty(self.n_env, self.n_max, self.cfg.observation.history)
+
+    def reset_env(
+        self,
+        state: WorldState,
+        e: int,
+        rng: np.random.Generator,
+        *,
+        layout: int | str | None = None,
+        n_humans: int | None = None,
+    ) -> None:
+        """Start a new episode in env ``e`` of ``state`` (in place), drawing only from ``rng``.
+
+        Args:
+            state: the batch state.
+            e: env index.
+            rng: the env's generator.
+            layout: pool index or name (``crowd+env``); default drawn uniformly from the pool.
+            n_humans: crowd size (default: the config's).
+        """
+        cfg = self.cfg
+        n = cfg.scenario.n_humans if n_humans is None else int(n_humans)
+        if not 0 <= n <= self.n_max:
+            raise ValueError(f"n_humans: {n} outside [0, max_humans={self.n_max}]")
+        state.t[e] = 0
+        state.ped_active[e] = False
+        state.ped_pos[e] = 0.0
+        state.ped_vel[e] = 0.0
+        state.ped_goal[e] = 0.0
+        state.ped_dwell[e] = 0.0
+        state.ped_wp[e] = 0.0
+        state.ped_wp_n[e] = 1
+        state.ped_wp_i[e] = 0
+        state.robot_vel[e] = 0.0
+        if cfg.scenario.kind == "crowd":
+            r = cfg.scenario.circle_radius_m
+            if cfg.scenario.crowd_rule == "square_crossing":
+                r = max(r, 0.0)
+            start, goal = np.array([0.0, -r]), np.array([0.0, r])
+            pos, goals = crowdnav_humans(
+                cfg.scenario.crowd_rule,
+                n,
+                rng,
+                robot_start=start,
+                robot_goal=goal,
+                radius_m=cfg.crowd.radius_m,
+                robot_radius_m=cfg.robot.radius_m,
+                circle_radius_m=cfg.scenario.circle_radius_m,
+                square_width_m=cfg.scenario.square_width_m,
+                separation_m=cfg.scenario.spawn_separation_m,
+                v_pref=cfg.crowd.v_pref,
+            )
+            state.layout[e] = -1
+            routes = [(g[None], 0.0) for g in goals]
+            theta = np.pi / 2
+        else:
+            if layout is None:
+                li = int(rng.integers(len(self.layout_names)))
+            elif isinstance(layout, str):
+                if layout not in self.layout_names:
+                    raise ValueError(f"layout: {layout!r} is not in the pool {self.layout_names}")
+                li = self.layout_names.index(layout)
+            else:
+                li = int(layout)
+                if not 0 <= li < len(self.layout_names):
+                    raise ValueError(
+                        f"layout: index {li} outside the pool of {len(self.layout_names)}"
+                    )
+            state.layout[e] = li
+            start, goal, pos, routes = layout_episode(self.layout(li), rng, cfg, n)
+            d = goal - start
+            theta = float(np.arctan2(d[1], d[0]))
+        state.robot_pos[e] = start
+        state.robot_goal[e] = goal
+        state.robot_theta[e] = theta
+        state.ped_active[e, :n] = True
+        state.ped_pos[e, :n] = pos
+        for i, (wp, dwell) in enumerate(routes):
+            state.set_route(e, i, wp, dwell)
+        state.ped_hist[e] = state.ped_pos[e][:, None, :]
+
+    # ------------------------------------------------------------------ transition
+
+    def _crowd_for(self, state: WorldState) -> Crowd:
+        lay = np.maximum(state.layout, 0)
+        key = state.ped_active.tobytes() + lay.tobytes()
+        if self._crowd is None or key != self._crowd_key:
+            cfg = self.cfg
+            resp = None
+            if cfg.crowd.nash:
+                names = self.layout_names or ("open",)
+                resp = np.stack([self._alpha[names[int(k)]] for k in lay])
+            self._crowd = Crowd(
+                state.ped_pos,
+                state.ped_pos,
+                radii=cfg.crowd.radius_m + cfg.crowd.orca_safety_m,
+                max_speeds=cfg.crowd.v_pref,
+                obstacles=self.obstacles_for(state),
+                params=self.orca_params,
+                responsibility=resp,
+                active=state.ped_active,
+                contact_guard=cfg.crowd.contact_guard,
+            )
+            self._crowd_key = key
+        return self._crowd
+
+    def steer_targets(self, state: WorldState) -> np.ndarray:
+        """Advance waypoint indices (in place) and return the ``(E, N, 2)`` steering targets.
+
+        An intermediate waypoint within ``arrival_m`` is passed; toward an intermediate waypoint
+        the target is pushed out along the same ray so the preferred speed stays v_pref
+        (CrowdNav's rule ``g - p`` would slow down within 1 m of every corner); the final goal
+        is the target itself (slowing down on arrival, as CrowdNav).
+        """
+        ei, ni = self._ei, self._ni
+        pos = state.ped_pos
+        arrive = self.cfg.crowd.arrival_m
+        cur = state.ped_wp[ei, ni, state.ped_wp_i]
+        inter = state.ped_wp_i < state.ped_wp_n - 1
+        adv = inter & (np.linalg.norm(cur - pos, axis=-1) < arrive)
+        if adv.any():
+            state.ped_wp_i += adv
+            cur = state.ped_wp[ei, ni, state.ped_wp_i]
+            inter = state.ped_wp_i < state.ped_wp_n - 1
+        d = cur - pos
+        dist = np.linalg.norm(d, axis=-1, keepdims=True)
+        push = np.maximum(1.0, self.cfg.crowd.v_pref / np.maximum(dist, 1e-9))
+        return np.where(inter[..., None], pos + d * push, cur)
+
+    def step(
+        self,
+        state: WorldState,
+        action_params: np.ndarray,
+        rngs: list[np.random.Generator] | None = None,
+        *,
+        inplace: bool = False,
+    ) -> tuple[WorldState, Events]:
+        """One step of every env: robot, pedestrians, swept collisions, reward (Eq. 2).
+
+        Args:
+            state: the state (unchanged unless ``inplace``).
+            action_params: ``(E, 2)`` robot action parameters (velocity for holonomic,
+                ``(speed, rotation)`` for unicycle; :mod:`heronav.sim.actions`).
+            rngs: one generator per env, drawn from only when a pedestrian takes a new goal.
+            inplace: update ``state`` itself (the env's fast path).
+
+        Returns:
+            ``(next_state, events)``.
+        """
+        cfg = self.cfg
+        s = state if inplace else state.copy()
+        dt = cfg.dt_s
+        vel, theta = robot_motion(s.robot_theta, action_params, cfg.robot.kinematics)
+        p0 = s.robot_pos.copy()
+        p1 = p0 + vel * dt
+        q0 = s.ped_pos.copy()
+        crowd = self._crowd_for(s)
+        crowd.goals[...] = self.steer_targets(s)
+        crowd.positions[...] = s.ped_pos
+        crowd.velocities[...] = s.ped_vel
+        crowd.step()
+        s.ped_pos[...] = crowd.positions
+        s.ped_vel[...] = crowd.velocities
+        s.ped_pos[~s.ped_active] = 0.0
+        s.ped_vel[~s.ped_active] = 0.0
+        ne = s.n_env
+        d_min = np.empty(ne)
+        hit = np.empty(ne, dtype=np.int64)
+        t_hit = np.empty(ne)
+        d_obst = np.empty(ne)
+        t_obst = np.empty(ne)
+        sweep_collisions(
+            p0,
+            p1,
+            np.full(ne, cfg.robot.radius_m),
+            q0,
+            s.ped_pos,
+            np.full(s.ped_active.shape, cfg.crowd.radius_m),
+            s.ped_active,
+            self.segments,
+            self.segment_offsets,
+            s.layout,
+            d_min,
+            hit,
+            t_hit,
+            d_obst,
+            t_obst,
+        )
+        s.robot_pos[...] = p1
+        s.robot_vel[...] = vel
+        s.robot_theta[...] = theta
+        s.t += 1
+        s.ped_hist[:, :, :-1] = s.ped_hist[:, :, 1:]
+        s.ped_hist[:, :, -1] = s.ped_pos
+        self._arrivals(s, rngs)
+
+        col_h = hit >= 0
+        col_o = (d_obst < 0.0) & ~col_h
+        d_goal = np.linalg.norm(p1 - s.robot_goal, axis=1)
+        goal = (d_goal < cfg.robot.goal_tolerance_m) & ~col_h & ~col_o
+        terminated = col_h | col_o | goal
+        truncated = (s.t >= cfg.max_steps) & ~terminated
+        outcome = np.full(ne, OUTCOME_RUNNING, dtype=np.int64)
+        outcome[truncated] = OUTCOME_TIMEOUT
+        outcome[goal] = OUTCOME_SUCCESS
+        outcome[col_o] = OUTCOME_COLLISION_OBSTACLE
+        outcome[col_h] = OUTCOME_COLLISION_HUMAN
+        r = reward(s.t, d_min, col_h, col_o, goal, cfg.reward, dt)
+        ev = Events(
+            reward=r,
+            outcome=outcome,
+            terminated=terminated,
+            truncated=truncated,
+            d_min=d_min,
+            d_obstacle=d_obst,
+            d_goal=d_goal,
+            collision_human=col_h,
+            collision_obstacle=col_o,
+            reached_goal=goal,
+            hit_human=hit,
+            t_hit=t_hit,
+            path_m=np.linalg.norm(p1 - p0, axis=1),
+        )
+        return s, ev
+
+    def _arrivals(self, s: WorldState, rngs: list[np.random.Generator] | None) -> None:
+        """Dwell countdown at the goal; new goals (and routes) for those done lingering."""
+        final = s.ped_wp_i >= s.ped_wp_n - 1
+        at_goal = (
+            final
+            & s.ped_active
+            & (np.linalg.norm(s.ped_goal - s.ped_pos, axis=-1) < self.cfg.crowd.arrival_m)
+        )
+        if not at_goal.any():
+            return
+        s.ped_dwell[at_goal] -= self.cfg.dt_s
+        if not self.cfg.crowd.new_goal_on_arrival:
+            return
+        todo = np.argwhere(at_goal & (s.ped_dwell <= 0.0))
+        if not len(todo):
+            return
+        if rngs is None:
+            raise ValueError("rngs: a generator per env is needed when pedestrians take new goals")
+        for e, i in todo:  # goal changes only (rare): routing is not per step
+            rng = rngs[e]
+            if s.layout[e] < 0:
+                s.set_route(e, i, crowdnav_new_goal(self.cfg, rng)[None], 0.0)
+            else:
+                wp, dwell = layout_pedestrian_goal(
+                    self.layout(s.layout[e]), rng, s.ped_pos[e, i], self.cfg
+                )
+                s.set_route(e, i, wp, dwell)

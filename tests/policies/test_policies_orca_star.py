@@ -1,0 +1,36 @@
+"""ORCA* and the geodesic planner: open-space behaviour, obstacles, and the planner's edge."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from heronav.bench import evaluate, summarize
+from heronav.bench.seeds import episode_seeds
+from heronav.policies import GeodesicOrca, OrcaStar
+from heronav.sim import EnvConfig, Simulator, crowd_preset
+
+
+def test_orca_star_goes_straight_to_the_goal_without_humans():
+    sim = Simulator(crowd_preset(0), 1)
+    st = sim.new_state()
+    sim.reset_env(st, 0, np.random.default_rng(0))
+    v = OrcaStar().velocities(sim, st)
+    assert np.allclose(v[0], [0.0, 1.0])
+
+
+def test_orca_star_avoids_a_pedestrian_in_its_way():
+    sim = Simulator(crowd_preset(1), 1)
+    st = sim.new_state()
+    sim.reset_env(st, 0, np.random.default_rng(0))
+    st.ped_pos[0, 0] = [0.1, -2.5]
+    st.ped_vel[0, 0] = [0.0, 0.0]
+    v = OrcaStar().velocities(sim, st)[0]
+    assert abs(v[0]) > 0.05  # sidesteps
+
+
+def test_planner_beats_straight_line_orca_in_layouts():
+    cfg = EnvConfig().replace(scenario={"n_humans": 0, "min_geodesic_m": 3.0})
+    seeds = episode_seeds("test", 12)
+    orca = summarize(evaluate(OrcaStar(), cfg, seeds, n_env=4))
+    plan = summarize(evaluate(GeodesicOrca(), cfg, seeds, n_env=4))
+    assert plan["sr"] >= orca["sr"] and plan["sr"] >= 0.75

@@ -1,0 +1,210 @@
+"""The pure transition: reward terms case by case, mid-step collisions, purity, configs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from heronav.sim import (
+    ConfigError,
+    EnvConfig,
+    RewardConfig,
+    Simulator,
+    action_table,
+    crowd_preset,
+    discounted_return,
+    reward,
+    sweep_collisions,
+)
+from heronav.sim.collision import pack_segments
+from heronav.sim.state import OUTCOME_COLLISION_HUMAN, OUTCOME_COLLISION_OBSTACLE, OUTCOME_SUCCESS
+
+CFG = RewardConfig()
+
+
+def _r(steps=1, d_min=np.inf, ch=False, co=False, goal=False, dt=0.25):
+    return float(
+        reward(
+            np.array([steps]),
+            np.array([d_min]),
+            np.array([ch]),
+            np.array([co]),
+            np.array([goal]),
+            CFG,
+            dt,
+        )[0]
+    )
+
+
+def test_reward_alive_is_minus_0005_T():
+    assert _r(steps=1) == pytest.approx(-0.005)
+    assert _r(steps=37) == pytest.approx(-0.185)
+
+
+def test_reward_discomfort_term_adds_alpha_dmin_minus_ddis_dt():
+    # d_min 0.2 < d_dis 0.5: alpha (0.2 - 0.5) 0.25 = -0.075, plus -0.005 T.
+    assert _r(steps=4, d_min=0.2) == pytest.approx(-0.02 - 0.075)
+    assert _r(steps=4, d_min=0.5) == pytest.approx(-0.02)  # not strictly closer: no penalty
+    assert _r(steps=4, d_min=0.7) == pytest.approx(-0.02)
+
+
+def test_reward_terminal_cases_replace_the_alive_terms():
+    assert _r(steps=10, d_min=0.1, goal=True) == 5.0
+    assert _r(steps=10, d_min=0.1, co=True) == -0.25
+    assert _r(steps=10, d_min=-0.1, ch=True) == -0.5
+    assert _r(steps=10, ch=True, co=True, goal=True) == -0.5  # human first
+    assert _r(steps=10, co=True, goal=True) == -0.25
+
+
+def test_discounted_return_uses_gamma_to_the_t_dt_vp():
+    r = [1.0, 1.0, 5.0]
+    want = 1 + 0.9**0.25 + 5 * 0.9**0.5
+    assert discounted_return(r, 0.9, 0.25, 1.0) == pytest.approx(want)
+
+
+def test_action_table_has_126_actions_with_crowdnav_speeds():
+    t = action_table()
+    assert t.shape == (126, 2)
+    assert np.allclose(t[0], 0.0)
+    sp = np.linalg.norm(t[1:], axis=1).reshape(5, 25)
+    want = (np.exp(np.arange(1, 6) / 5) - 1) / (np.e - 1)
+    assert np.allclose(sp, want[:, None])
+    ang = np.arctan2(t[1:26, 1], t[1:26, 0]) % (2 * np.pi)
+    assert np.allclose(np.sort(ang), np.arange(25) * 2 * np.pi / 25)
+
+
+def _sweep(p0, p1, q0, q1, segs=None):
+    e = 1
+    d = np.empty(e)
+    hit = np.empty(e, dtype=np.int64)
+    th = np.empty(e)
+    do = np.empty(e)
+    to = np.empty(e)
+    flat, off = pack_segments([np.zeros((0, 2, 2))] if segs is None else [segs])
+    sweep_collisions(
+        np.array([p0], float),
+        np.array([p1], float),
+        np.array([0.3]),
+        np.array([q0], float),
+        np.array([q1], float),
+        np.full((1, len(q0)), 0.3),
+        np.ones((1, len(q0)), dtype=bool),
+        flat,
+        off,
+        np.array([0]),
+        d,
+        hit,
+        th,
+        do,
+        to,
+    )
+    return d[0], hit[0], th[0], do[0]
+
+
+def test_collision_with_a_pedestrian_found_mid_step():
+    # Robot and pedestrian swap places: both ends 2 m apart, they pass through each other.
+    d, hit, t, _ = _sweep([-1, 0], [1, 0], [[1, 0.1]], [[-1, 0.1]])
+    assert hit == 0 and d < 0
+    # Closest approach 0.1 m centre distance at mid-step; contact when |2 - 4t| ~ 0.592.
+    assert t == pytest.approx((2 - math.sqrt(0.36 - 0.01)) / 4, abs=1e-9)
+    # The end-of-step positions alone are 2 m apart: an end-only check would miss it.
+    d2, hit2, _, _ = _sweep([-1, 0], [1, 0], [[1, 2.0]], [[-1, 2.0]])
+    assert hit2 == -1 and d2 == pytest.approx(2.0 - 0.6)
+
+
+def test_collision_with_an_obstacle_segment_found_mid_step():
+    wall = np.array([[[0.0, -1.0], [0.0, 1.0]]])
+    _, _, _, d_obst = _sweep([-0.5, 0], [0.5, 0], [[5, 5]], [[5, 5]], wall)
+    assert d_obst == pytest.approx(-0.3)  # the path crosses the wall
+    _, _, _, d_far = _sweep([-1.0, 0], [-0.6, 0], [[5, 5]], [[5, 5]], wall)
+    assert d_far == pytest.approx(0.3)
+
+
+def _crowd_sim(n=5, e=2):
+    cfg = crowd_preset(n)
+    sim = Simulator(cfg, e)
+    st = sim.new_state()
+    rngs = [np.random.default_rng(10 + i) for i in range(e)]
+    for i in range(e):
+        sim.reset_env(st, i, rngs[i])
+    return sim, st, rngs
+
+
+def test_step_is_pure_without_inplace():
+    sim, st, rngs = _crowd_sim()
+    before = st.copy()
+    act = np.tile([0.0, 1.0], (2, 1))
+    s1, ev1 = sim.step(st, act, rngs)
+    for name in ("robot_pos", "ped_pos", "ped_vel", "t", "ped_hist"):
+        assert np.array_equal(getattr(st, name), getattr(before, name))
+    s2, ev2 = sim.step(st, act, rngs)
+    assert np.array_equal(s1.ped_pos, s2.ped_pos)
+    assert np.array_equal(ev1.reward, ev2.reward)
+    assert np.allclose(s1.robot_pos, st.robot_pos + [0.0, 0.25])
+    assert np.all(s1.t == 1)
+
+
+def test_robot_reaching_goal_is_success_and_terminal():
+    sim, st, rngs = _crowd_sim(n=0, e=1)
+    st.robot_pos[0] = st.robot_goal[0] - [0.0, 0.4]
+    s, ev = sim.step(st, np.array([[0.0, 1.0]]), rngs)
+    assert ev.outcome[0] == OUTCOME_SUCCESS and ev.terminated[0] and ev.reward[0] == 5.0
+
+
+def test_pedestrian_collision_is_terminal_with_its_reward():
+    sim, st, rngs = _crowd_sim(n=1, e=1)
+    st.ped_pos[0, 0] = st.robot_pos[0] + [0.0, 0.7]
+    st.ped_goal[0, 0] = st.ped_wp[0, 0, 0] = st.ped_pos[0, 0]
+    st.ped_vel[0, 0] = 0.0
+    _, ev = sim.step(st, np.array([[0.0, 1.0]]), rngs)
+    assert ev.outcome[0] == OUTCOME_COLLISION_HUMAN and ev.reward[0] == -0.5
+
+
+def test_layout_episode_obstacle_collision_and_truncation():
+    cfg = EnvConfig().replace(scenario={"n_humans": 0})
+    sim = Simulator(cfg, 1)
+    st = sim.new_state()
+    rng = np.random.default_rng(3)
+    sim.reset_env(st, 0, rng)
+    lay = sim.layout(0)
+    assert st.layout[0] == 0 and lay.name == "procthor/house_100"
+    # Drive straight in one direction until something is hit: the walls enclose the house.
+    for _ in range(200):
+        st, ev = sim.step(st, np.array([[1.0, 0.0]]), [rng], inplace=True)
+        if ev.terminated[0] or ev.truncated[0]:
+            break
+    assert ev.outcome[0] in (OUTCOME_COLLISION_OBSTACLE, 4)
+    if ev.outcome[0] == OUTCOME_COLLISION_OBSTACLE:
+        assert ev.reward[0] == -0.25
+    else:
+        assert st.t[0] == cfg.max_steps and ev.truncated[0] and not ev.terminated[0]
+
+
+def test_pedestrians_route_around_furniture_and_take_new_goals():
+    cfg = EnvConfig().replace(scenario={"n_humans": 6})
+    sim = Simulator(cfg, 1)
+    st = sim.new_state()
+    rng = np.random.default_rng(0)
+    sim.reset_env(st, 0, rng)
+    goals0 = st.ped_goal.copy()
+    for _ in range(400):
+        st, _ = sim.step(st, np.zeros((1, 2)), [rng], inplace=True)
+    assert np.all(np.isfinite(st.ped_pos))
+    assert (np.linalg.norm(st.ped_goal - goals0, axis=-1)[0, :6] > 1e-6).any()
+    # No pedestrian ends up inside furniture or walls (clearance of the 5 cm grid).
+    lay = sim.layout(0)
+    rc = np.floor((st.ped_pos[0, :6] - lay.origin_m) / lay.resolution_m).astype(int)[:, ::-1]
+    assert np.all(lay.clearance_m()[rc[:, 0], rc[:, 1]] > 0.2)
+
+
+def test_config_yaml_round_trip_and_validation():
+    cfg = EnvConfig().replace(scenario={"n_humans": 7}, reward={"goal": 4.0})
+    assert EnvConfig.from_yaml(cfg.to_yaml()) == cfg
+    with pytest.raises(ConfigError, match="kinematics.*holonomic"):
+        EnvConfig.from_dict({"robot": {"kinematics": "tank"}})
+    with pytest.raises(ConfigError, match="unknown key.*radius"):
+        EnvConfig.from_dict({"robot": {"radius": 0.3}})
+    with pytest.raises(ConfigError, match="n_humans"):
+        EnvConfig().replace(scenario={"n_humans": 30})
