@@ -120,3 +120,36 @@ def test_crowd_stepper_equals_step_function(guard):
         )
         np.testing.assert_allclose(crowd.positions, pos, atol=1e-12)
         np.testing.assert_allclose(crowd.velocities, vel, atol=1e-12)
+
+
+def test_crowd_live_masks_and_layouts_equal_a_fresh_crowd():
+    from heronav.crowd import Crowd
+    from heronav.crowd.scenarios import circle_crossing
+
+    rng = np.random.default_rng(5)
+    sets = [
+        ObstacleSet.from_polygons([rectangle((0.5, 0.5), 1.0, 0.6, 0.3)]),
+        ObstacleSet.from_polygons([rectangle((-0.5, 0.0), 1.2, 0.5, 1.0)]),
+    ]
+    starts = np.stack([circle_crossing(8, rng)[0] for _ in range(2)])
+    goals = -starts
+    crowd = Crowd(starts, goals, obstacles=ObstacleBatch(sets, np.array([0, 1])))
+    crowd.step(5)
+    # a new episode in place: other layouts, two agents dropped
+    crowd.env_layout[:] = [1, 0]
+    crowd.active[:, 6:] = False
+    pos, vel = crowd.positions.copy(), crowd.velocities.copy()
+    fresh = Crowd(
+        pos,
+        goals,
+        velocities=vel,
+        obstacles=ObstacleBatch(sets, np.array([1, 0])),
+        active=crowd.active.copy(),
+    )
+    for _ in range(10):
+        crowd.step_checked()
+        fresh.step()
+        np.testing.assert_array_equal(crowd.positions, fresh.positions)
+    with pytest.raises(ValueError, match="env_layout"):
+        crowd.env_layout[0] = 5
+        crowd.step_checked()

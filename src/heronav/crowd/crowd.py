@@ -28,6 +28,9 @@ class Crowd:
 
     ``positions``, ``velocities`` and ``goals`` are live arrays (shape ``(N, 2)`` for one env,
     ``(E, N, 2)`` for a batch): assign into them (``crowd.goals[...] = g``) to route agents.
+    So are ``active`` and ``visible`` (``(N,)``/``(E, N)``), ``responsibility`` (when given) and
+    ``env_layout`` (``(E,)``, indices into the sets of an :class:`ObstacleBatch`): a simulator
+    can start new episodes, with other crowd sizes and layouts, without rebuilding the crowd.
     """
 
     def __init__(
@@ -79,7 +82,8 @@ class Crowd:
         self._alpha = ag.alpha
         self._use_alpha = ag.use_alpha
         batch_obs = _resolve_obstacles(obstacles, ag.n_env)
-        self._env_layout = _env_layout(batch_obs, ag.n_env)
+        self._env_layout = _env_layout(batch_obs, ag.n_env).copy()
+        self._n_layouts = len(batch_obs.sets)
         self._packed = batch_obs.packed(
             _range_key(self.params, self._agent_f[..., 1], self._agent_f[..., 0])
         )
@@ -111,6 +115,34 @@ class Crowd:
     @property
     def goals(self) -> np.ndarray:
         return self._view(self._goals)
+
+    @property
+    def active(self) -> np.ndarray:
+        """Live bool mask of the agents taking part (inactive ones get zero velocity)."""
+        return self._view(self._flags[..., 0])
+
+    @property
+    def visible(self) -> np.ndarray:
+        """Live bool mask of the agents others see (the robot, to pedestrians, is not)."""
+        return self._view(self._flags[..., 1])
+
+    @property
+    def responsibility(self) -> np.ndarray | None:
+        """Live ``alpha`` of the Nash split, or None for classic ORCA."""
+        return self._view(self._alpha) if self._use_alpha else None
+
+    @property
+    def env_layout(self) -> np.ndarray:
+        """Live ``(E,)`` layout index of every env into the obstacle batch's sets."""
+        return self._env_layout
+
+    def step_checked(self, n_steps: int = 1) -> None:
+        """:meth:`step` after checking the live arrays (finite state, layout indices in range)."""
+        if not np.all(np.isfinite(self._state[:3])):
+            raise ValueError("positions, velocities and goals must stay finite")
+        if np.any(self._env_layout < 0) or np.any(self._env_layout >= self._n_layouts):
+            raise ValueError(f"env_layout: indices must lie in [0, {self._n_layouts})")
+        self.step(n_steps)
 
     @property
     def pref_velocities(self) -> np.ndarray:
