@@ -28,3 +28,16 @@ def dist_sq_point_segment(ax: float, ay: float, bx: float, by: float, cx: float,
     if r > 1.0:
         return (cx - bx) ** 2 + (cy - by) ** 2
     return (cx - (ax + r * abx)) ** 2 + (cy - (ay + r * aby)) ** 2
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def dist_sq_point_segment_inv(ax, ay, bx, by, inv_len_sq, cx, cy):
+    """:func:`dist_sq_point_segment` with the edge's ``1 / |b - a|^2`` precomputed."""
+    abx = bx - ax
+    aby = by - ay
+    r = ((cx - ax) * abx + (cy - ay) * aby) * inv_len_sq
+    if r < 0.0:
+        return (cx - ax) ** 2 + (cy - ay) ** 2
+    if r > 1.0:
+        return (cx - bx) ** 2 + (cy - by) ** 2
+    return (cx - (ax + r * abx)) ** 2 + (cy - (ay + r * aby)) ** 2

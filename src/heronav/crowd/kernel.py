@@ -19,7 +19,7 @@ import math
 import numpy as np
 from numba import njit
 
-from heronav.crowd._vec import dist_sq_point_segment, left_of
+from heronav.crowd._vec import dist_sq_point_segment_inv, left_of
 from heronav.crowd.contact import guard_env
 from heronav.crowd.halfplanes import agent_line, obstacle_lines
 from heronav.crowd.linear_program import lp2, lp3
@@ -111,14 +111,15 @@ def _selected_neighbours(e, i, pos, flags, nd_sq, max_neighbors, cand_d, cand_id
 @njit(cache=True, error_model="numpy")
 def _ordered_neighbours(e, i, pos, flags, nb_order, nd_sq, max_neighbors, cand_d, cand_id, ag_id):
     """Agent neighbours with history: ``nb_order[e, i]`` lists the other agents by their
-    distance at the previous step; an insertion sort of the new distances in that order is
-    nearly free of moves and its branches predictable. The order is written back. The result
-    equals RVO2's (the nearest within range, ascending) except for the order of exact ties."""
+    distance at the previous step; an in-place insertion sort of the new distances in that
+    order is nearly free of moves and its branches predictable. The result equals RVO2's (the
+    nearest within range, ascending) except for the order of exact ties."""
     px = pos[e, i, 0]
     py = pos[e, i, 1]
     m = pos.shape[1] - 1
+    order = nb_order[e, i]
     for t in range(m):
-        j = nb_order[e, i, t]
+        j = order[t]
         if flags[e, j, 0] and flags[e, j, 1]:
             ddx = pos[e, j, 0] - px
             ddy = pos[e, j, 1] - py
@@ -128,16 +129,14 @@ def _ordered_neighbours(e, i, pos, flags, nb_order, nd_sq, max_neighbors, cand_d
         k = t
         while k > 0 and cand_d[k - 1] > d:
             cand_d[k] = cand_d[k - 1]
-            cand_id[k] = cand_id[k - 1]
+            order[k] = order[k - 1]
             k -= 1
         cand_d[k] = d
-        cand_id[k] = j
+        order[k] = j
     n_ag = 0
-    for t in range(m):
-        nb_order[e, i, t] = cand_id[t]
-        if n_ag < max_neighbors and cand_d[t] < nd_sq:
-            ag_id[n_ag] = cand_id[t]
-            n_ag += 1
+    while n_ag < max_neighbors and n_ag < m and cand_d[n_ag] < nd_sq:
+        ag_id[n_ag] = order[n_ag]
+        n_ag += 1
     return n_ag
 
 
@@ -220,7 +219,7 @@ def env_velocities(
                     by_ = obs_f[b, 1]
                     if left_of(ax_, ay_, bx_, by_, px, py) >= 0.0:
                         continue
-                    d = dist_sq_point_segment(ax_, ay_, bx_, by_, px, py)
+                    d = dist_sq_point_segment_inv(ax_, ay_, bx_, by_, obs_f[ed, 4], px, py)
                     if d >= rng_sq:
                         continue
                     m = n_ob

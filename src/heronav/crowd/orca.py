@@ -18,7 +18,8 @@ from heronav.crowd.params import OrcaParams
 class PackedObstacles:
     """Several layouts' obstacles concatenated for the kernels (global vertex ids).
 
-    * ``obs_f[v] = (x, y, ux, uy)``: vertex and unit direction of the edge leaving it;
+    * ``obs_f[v] = (x, y, ux, uy, inv_len_sq)``: vertex, unit direction of the edge leaving
+      it and ``1 / |edge|^2``;
     * ``obs_i[v] = (next, prev, convex, tree_left, tree_right, tree_parent, tree_depth)``;
     * ``grid_f[l] = (origin_x, origin_y, cell)``, ``grid_i[l] = (ncols, nrows, ptr_offset)``:
       layout ``l``'s cell grid, whose cell ``k`` lists ``cell_items[cell_ptr[off + k]:
@@ -49,7 +50,9 @@ def pack_obstacles(sets: Sequence[ObstacleSet], range_m: float) -> PackedObstacl
         def shift(a, off=v_off):
             return np.where(a >= 0, a + off, -1)
 
-        obs_f.append(np.column_stack([s.point, s.unit_dir]).reshape(-1, 4))
+        edge = s.point[s.next] - s.point
+        inv_len_sq = 1.0 / np.maximum(np.einsum("ij,ij->i", edge, edge), 1e-300)
+        obs_f.append(np.column_stack([s.point, s.unit_dir, inv_len_sq]).reshape(-1, 5))
         obs_i.append(
             np.column_stack(
                 [
