@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from heronav.crowd.kernel import advance
+from heronav.crowd.kernel import HEADER, advance_packed, scratch_sizes
 from heronav.crowd.obstacles import ObstacleSet
 from heronav.crowd.orca import (
     ObstacleBatch,
@@ -92,7 +92,9 @@ class Crowd:
             [self.params.max_neighbors, self._packed.max_cand, bool(contact_guard), 1],
             dtype=np.int64,
         )
-        self._kernel_obstacles = self._packed.kernel_args
+        nf, ni = scratch_sizes(self._packed.max_cand, self.params.max_neighbors, self._pos.shape[1])
+        self._work_f = np.empty(nf)
+        self._work_i = np.empty(ni, dtype=np.int64)
         self._n_steps = 1
         e, n = self._pos.shape[:2]
         # neighbour history: the others of each agent, in index order to start with
@@ -100,6 +102,45 @@ class Crowd:
         self._nb_order = np.ascontiguousarray(
             np.broadcast_to(others.reshape(n, max(n - 1, 0)), (e, n, max(n - 1, 0)))
         ).copy()
+        self._pack_buffers()
+
+    def _pack_buffers(self) -> None:
+        """Copy the kernel's arrays into one float and one int buffer (:func:`advance_packed`)
+        and re-point the attributes at views of them, so that live edits reach the kernel."""
+        pk = self._packed
+        floats = [self._agent_f, self._alpha, pk.obs_f, pk.grid_f, self._params_f, self._work_f]
+        ints = [
+            self._env_layout,
+            self._nb_order,
+            self._settings,
+            pk.obs_i,
+            pk.grid_i,
+            pk.cell_ptr,
+            pk.cell_items,
+            self._work_i,
+        ]
+        f_off = np.cumsum([0] + [a.size for a in floats])
+        i_off = HEADER + np.cumsum([0] + [a.size for a in ints])
+        fbuf = np.empty(int(f_off[-1]))
+        ibuf = np.empty(int(i_off[-1]), dtype=np.int64)
+        views = []
+        for arr, o in zip(floats, f_off[:-1], strict=True):
+            fbuf[o : o + arr.size] = arr.ravel()
+            views.append(fbuf[o : o + arr.size].reshape(arr.shape))
+        for arr, o in zip(ints, i_off[:-1], strict=True):
+            ibuf[o : o + arr.size] = arr.ravel()
+            views.append(ibuf[o : o + arr.size].reshape(arr.shape))
+        e, n = self._pos.shape[:2]
+        ibuf[:HEADER] = [
+            e, n, pk.obs_f.shape[0], pk.grid_f.shape[0], pk.cell_ptr.size, pk.cell_items.size,
+            self._alpha.shape[0], int(self._use_alpha),
+            *f_off[:5], f_off[5], self._work_f.size,
+            *i_off[:7], i_off[7], self._work_i.size, self._alpha.shape[1],
+        ]  # fmt: skip
+        (self._agent_f, self._alpha, _, _, self._params_f, self._work_f,
+         self._env_layout, self._nb_order, self._settings, *_, self._work_i) = views  # fmt: skip
+        self._fbuf = fbuf
+        self._ibuf = ibuf
 
     def _view(self, arr: np.ndarray) -> np.ndarray:
         return arr[0] if self._single else arr
@@ -164,15 +205,4 @@ class Crowd:
             if n_steps < 1:
                 raise ValueError(f"n_steps must be >= 1, got {n_steps}")
             self._settings[3] = self._n_steps = int(n_steps)
-        advance(
-            self._state,
-            self._agent_f,
-            self._flags,
-            self._alpha,
-            self._use_alpha,
-            self._env_layout,
-            *self._kernel_obstacles,
-            self._params_f,
-            self._settings,
-            self._nb_order,
-        )
+        advance_packed(self._state, self._fbuf, self._ibuf, self._flags)

@@ -65,16 +65,36 @@ def _tree_before(e1, e2, px, py, obs_f, obs_i):
 
 
 @njit(cache=True, error_model="numpy")
-def _scratch(max_cand, max_neighbors, n_agents):
+def scratch_sizes(max_cand, max_neighbors, n_agents):
+    """Lengths of the float and int work buffers of :func:`_scratch`."""
     cap = max_cand + max_neighbors + 1
+    nf = 8 * cap + (max_cand + 1) + (max_neighbors + 1) + (n_agents + 1)
+    ni = (max_cand + 1) + (max_neighbors + 1) + (n_agents + 1)
+    return nf, ni
+
+
+@njit(cache=True, error_model="numpy")
+def _scratch(max_cand, max_neighbors, n_agents, fbuf, ibuf):
+    """Work arrays as views into two buffers (allocated here if too small)."""
+    cap = max_cand + max_neighbors + 1
+    nf, ni = scratch_sizes(max_cand, max_neighbors, n_agents)
+    if fbuf.size < nf:
+        fbuf = np.empty(nf)
+    if ibuf.size < ni:
+        ibuf = np.empty(ni, dtype=np.int64)
+    f0 = 8 * cap
+    f1 = f0 + max_cand + 1
+    f2 = f1 + max_neighbors + 1
+    i1 = max_cand + 1
+    i2 = i1 + max_neighbors + 1
     return (
-        np.empty((8, cap)),
-        np.empty(max_cand + 1),
-        np.empty(max_cand + 1, dtype=np.int64),
-        np.empty(max_neighbors + 1),
-        np.empty(max_neighbors + 1, dtype=np.int64),
-        np.empty(n_agents + 1),
-        np.empty(n_agents + 1, dtype=np.int64),
+        fbuf[:f0].reshape((8, cap)),
+        fbuf[f0:f1],
+        ibuf[:i1],
+        fbuf[f1:f2],
+        ibuf[i1:i2],
+        fbuf[f2 : f2 + n_agents + 1],
+        ibuf[i2 : i2 + n_agents + 1],
     )
 
 
@@ -305,7 +325,9 @@ def orca_batch(
 ):
     """New velocities ``out[e, i]`` for every env; ``alpha[e, i, j]`` when ``use_alpha``."""
     nb_order = np.zeros((1, 1, 1), dtype=np.int64)
-    scratch = _scratch(max_cand, max_neighbors, pos.shape[1])
+    scratch = _scratch(
+        max_cand, max_neighbors, pos.shape[1], np.empty(0), np.empty(0, dtype=np.int64)
+    )
     for e in range(pos.shape[0]):
         env_velocities(
             e,
@@ -368,13 +390,16 @@ def advance(
     params_f,
     settings,
     nb_order,
+    work_f,
+    work_i,
 ):
     """Full crowd steps in place (few arguments: the call is made once per simulator step).
 
     ``state[0..4] = (pos, vel, goals, pref, new_vel)``, each ``(E, N, 2)``;
     ``settings = (max_neighbors, max_cand, contact_guard, n_steps)``. Per step: preferred
     velocity toward the goal, ORCA, the contact guard (if set), then ``p <- p + v dt`` (``vel``
-    gets the velocity travelled). ``nb_order`` is the history of :func:`_ordered_neighbours`.
+    gets the velocity travelled). ``nb_order`` is the history of :func:`_ordered_neighbours`;
+    ``work_f``/``work_i`` are work buffers (:func:`scratch_sizes`), kept between calls.
     """
     pos = state[0]
     vel = state[1]
@@ -382,7 +407,7 @@ def advance(
     pref = state[3]
     new_vel = state[4]
     max_neighbors = settings[0]
-    scratch = _scratch(settings[1], max_neighbors, pos.shape[1])
+    scratch = _scratch(settings[1], max_neighbors, pos.shape[1], work_f, work_i)
     dt = params_f[3]
     for _ in range(settings[3]):
         pref_toward_goals(pos, goals, agent_f, flags, pref)
@@ -433,3 +458,61 @@ def advance(
                 vel[e, i, 1] = new_vel[e, i, 1]
                 pos[e, i, 0] += new_vel[e, i, 0] * dt
                 pos[e, i, 1] += new_vel[e, i, 1] * dt
+
+
+HEADER = 25
+"""Length of the header of :func:`advance_packed`'s int buffer (see :class:`~heronav.crowd.
+crowd.Crowd`, which builds the buffers)."""
+
+
+@njit(cache=True, error_model="numpy")
+def advance_packed(state, fbuf, ibuf, flags):
+    """:func:`advance` with its arrays packed into one float and one int buffer.
+
+    A Python call costs about 0.2 us per array argument, which matters when one env of a few
+    agents is stepped per call. ``ibuf[:HEADER]`` holds the dimensions and the offsets:
+    ``E, N, V, L, P, I, A0, use_alpha``, then the offsets of ``agent_f, alpha, obs_f, grid_f,
+    params_f, work_f`` in ``fbuf`` and ``nf``, then those of ``env_layout, nb_order, settings,
+    obs_i, grid_i, cell_ptr, cell_items, work_i`` in ``ibuf`` and ``ni``, and ``alpha``'s
+    second dimension.
+    """
+    e = ibuf[0]
+    n = ibuf[1]
+    v = ibuf[2]
+    n_lay = ibuf[3]
+    a0 = ibuf[6]
+    a1 = ibuf[24]
+    agent_f = fbuf[ibuf[8] : ibuf[8] + e * n * 3].reshape((e, n, 3))
+    alpha = fbuf[ibuf[9] : ibuf[9] + a0 * a1 * a1].reshape((a0, a1, a1))
+    obs_f = fbuf[ibuf[10] : ibuf[10] + v * 5].reshape((v, 5))
+    grid_f = fbuf[ibuf[11] : ibuf[11] + n_lay * 3].reshape((n_lay, 3))
+    params_f = fbuf[ibuf[12] : ibuf[12] + 5]
+    work_f = fbuf[ibuf[13] : ibuf[13] + ibuf[14]]
+    env_layout = ibuf[ibuf[15] : ibuf[15] + e]
+    m = max(n - 1, 0)
+    nb_order = ibuf[ibuf[16] : ibuf[16] + e * n * m].reshape((e, n, m))
+    settings = ibuf[ibuf[17] : ibuf[17] + 4]
+    obs_i = ibuf[ibuf[18] : ibuf[18] + v * 7].reshape((v, 7))
+    grid_i = ibuf[ibuf[19] : ibuf[19] + n_lay * 3].reshape((n_lay, 3))
+    cell_ptr = ibuf[ibuf[20] : ibuf[20] + ibuf[4]]
+    cell_items = ibuf[ibuf[21] : ibuf[21] + ibuf[5]]
+    work_i = ibuf[ibuf[22] : ibuf[22] + ibuf[23]]
+    advance(
+        state,
+        agent_f,
+        flags,
+        alpha,
+        ibuf[7] != 0,
+        env_layout,
+        obs_f,
+        obs_i,
+        grid_f,
+        grid_i,
+        cell_ptr,
+        cell_items,
+        params_f,
+        settings,
+        nb_order,
+        work_f,
+        work_i,
+    )
