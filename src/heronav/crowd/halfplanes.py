@@ -17,6 +17,24 @@ RVO_EPSILON = 1e-5
 
 
 @njit(cache=True, error_model="numpy")
+def _cutoff_circle_line(vx, vy, cx, cy, r_scaled, n, qx, qy, dx, dy):
+    """Write line ``n`` projecting ``v`` on the cut-off circle of centre ``c`` and radius
+    ``r_scaled``; returns 1, or 0 when ``v`` is the centre (no direction: RVO2 gives NaN)."""
+    wx = vx - cx
+    wy = vy - cy
+    wl = math.sqrt(wx * wx + wy * wy)
+    if wl == 0.0:
+        return 0
+    wx /= wl
+    wy /= wl
+    dx[n] = wy
+    dy[n] = -wx
+    qx[n] = cx + r_scaled * wx
+    qy[n] = cy + r_scaled * wy
+    return 1
+
+
+@njit(cache=True, error_model="numpy")
 def obstacle_lines(px, py, vx, vy, radius, tau_o, neigh, n_neigh, obs_f, obs_i, qx, qy, dx, dy):
     """Append the obstacle half-planes of one agent to ``q*``/``d*``; returns the line count.
 
@@ -146,32 +164,10 @@ def obstacle_lines(px, py, vx, vy, radius, tau_o, neigh, n_neigh, obs_f, obs_i, 
         t_left = (vx - clx) * llx + (vy - cly) * lly
         t_right = (vx - crx) * rlx + (vy - cry) * rly
         if (t < 0.0 and t_left < 0.0) or (same and t_left < 0.0 and t_right < 0.0):
-            wx = vx - clx
-            wy = vy - cly
-            wl = math.sqrt(wx * wx + wy * wy)
-            if wl == 0.0:
-                continue
-            wx /= wl
-            wy /= wl
-            dx[n] = wy
-            dy[n] = -wx
-            qx[n] = clx + radius * inv * wx
-            qy[n] = cly + radius * inv * wy
-            n += 1
+            n += _cutoff_circle_line(vx, vy, clx, cly, radius * inv, n, qx, qy, dx, dy)
             continue
         elif t > 1.0 and t_right < 0.0:
-            wx = vx - crx
-            wy = vy - cry
-            wl = math.sqrt(wx * wx + wy * wy)
-            if wl == 0.0:
-                continue
-            wx /= wl
-            wy /= wl
-            dx[n] = wy
-            dy[n] = -wx
-            qx[n] = crx + radius * inv * wx
-            qy[n] = cry + radius * inv * wy
-            n += 1
+            n += _cutoff_circle_line(vx, vy, crx, cry, radius * inv, n, qx, qy, dx, dy)
             continue
         inf = math.inf
         if t < 0.0 or t > 1.0 or same:
