@@ -323,7 +323,11 @@ def orca_batch(
     max_cand,
     out,
 ):
-    """New velocities ``out[e, i]`` for every env; ``alpha[e, i, j]`` when ``use_alpha``."""
+    """New velocities ``out[e, i]`` for every env; ``alpha[e, i, j]`` when ``use_alpha``.
+
+    This loop and :func:`advance`'s each call :func:`env_velocities` with a literal
+    ``use_order``: a shared loop function taking it as an argument measured 6-25 % slower.
+    """
     nb_order = np.zeros((1, 1, 1), dtype=np.int64)
     scratch = _scratch(
         max_cand, max_neighbors, pos.shape[1], np.empty(0), np.empty(0, dtype=np.int64)
