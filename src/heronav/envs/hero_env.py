@@ -11,7 +11,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from heronav.envs.info import Kinematics, batch_info, env_info
+from heronav.envs.info import Kinematics, batch_info, env_info, step_info
 from heronav.envs.observations import Observer, observation_space
 from heronav.envs.presets import resolve_config
 from heronav.sim import (
@@ -127,19 +127,17 @@ class HeroNavEnv(gym.Env):
         self._kin.reset_env(0)
         self.trajectory = [self.state.copy()]
         obs = self.observer.observe(self.state)
-        info = env_info(batch_info(self.sim.cfg, self.state, self.observer.visible(self.state)))
+        info = env_info(batch_info(self.sim.cfg, self.state, self.observer.n_visible))
         self._last_info = info
         return {k: v[0] for k, v in obs.items()}, info
 
     def step(self, action):
         """One step of ``dt_s``; returns ``(obs, reward, terminated, truncated, info)``."""
-        params = self._actions(action)
-        self.state, ev = self.sim.step(self.state, params, [self.np_random], inplace=True)
-        jerk = self._kin.update(self.state.robot_vel, self.sim.cfg.dt_s)
+        sim = self.sim
+        self.state, ev = sim.step(self.state, self._actions(action), [self.np_random], inplace=True)
+        jerk = self._kin.update(self.state.robot_vel, sim.cfg.dt_s)
         obs = self.observer.observe(self.state)
-        info = env_info(
-            batch_info(self.sim.cfg, self.state, self.observer.visible(self.state), ev, jerk)
-        )
+        info = step_info(sim.cfg, self.state, self.observer.n_visible[0], ev, jerk[0])
         self._last_info = info
         if self.render_mode is not None:
             self.trajectory.append(self.state.copy())

@@ -4,7 +4,10 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 from heronav.sim import EnvConfig, Events, WorldState
 from heronav.sim.state import (
@@ -59,12 +62,21 @@ class Kinematics:
 
     def update(self, vel: np.ndarray, dt: float) -> np.ndarray:
         """Jerk ``|a_t - a_{t-1}| / dt`` (0 for the first step; the robot starts at rest)."""
-        acc = (vel - self.vel) / dt
-        jerk = np.where(self.steps >= 1, np.linalg.norm(acc - self.acc, axis=1) / dt, 0.0)
-        self.vel[...] = vel
-        self.acc[...] = acc
-        self.steps += 1
+        jerk = np.empty(self.steps.shape[0])
+        _jerk(vel, float(dt), self.vel, self.acc, self.steps, jerk)
         return jerk
+
+
+@njit(cache=True)
+def _jerk(vel, dt, prev_vel, prev_acc, steps, out):
+    for e in range(vel.shape[0]):
+        ax = (vel[e, 0] - prev_vel[e, 0]) / dt
+        ay = (vel[e, 1] - prev_vel[e, 1]) / dt
+        jx, jy = ax - prev_acc[e, 0], ay - prev_acc[e, 1]
+        out[e] = math.sqrt(jx * jx + jy * jy) / dt if steps[e] >= 1 else 0.0
+        prev_vel[e, 0], prev_vel[e, 1] = vel[e, 0], vel[e, 1]
+        prev_acc[e, 0], prev_acc[e, 1] = ax, ay
+        steps[e] += 1
 
 
 def batch_info(
@@ -74,7 +86,10 @@ def batch_info(
     events: Events | None = None,
     jerk: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
-    """``info`` arrays ``(E,)`` after a step (or at reset when ``events`` is None)."""
+    """``info`` arrays ``(E,)`` after a step (or at reset when ``events`` is None).
+
+    ``visible``: the ``(E, N)`` visibility mask, or the ``(E,)`` visible counts.
+    """
     ne = state.n_env
     z = np.zeros(ne, dtype=bool)
     if events is None:
@@ -108,7 +123,7 @@ def batch_info(
         "path_m": path,
         "jerk": np.zeros(ne) if jerk is None else jerk,
         "n_humans": state.ped_active.sum(axis=1),
-        "n_visible": visible.sum(axis=1),
+        "n_visible": visible.sum(axis=1) if visible.ndim == 2 else visible.copy(),
         "layout": state.layout.copy(),
     }
 
@@ -116,3 +131,34 @@ def batch_info(
 def env_info(batch: dict[str, np.ndarray], e: int = 0) -> dict[str, bool | int | float]:
     """Env ``e``'s info as Python primitives."""
     return {k: v[e].item() for k, v in batch.items()}
+
+
+def step_info(
+    cfg: EnvConfig, state: WorldState, n_visible: int, ev: Events, jerk: float, e: int = 0
+) -> dict[str, bool | int | float]:
+    """Env ``e``'s info after a step as Python primitives, without batch arrays: equals
+    ``env_info(batch_info(cfg, state, visible, ev, jerk), e)`` (the single env's fast path)."""
+    outcome = int(ev.outcome[e])
+    d_min = float(ev.d_min[e])
+    d_min = d_min if math.isfinite(d_min) else NO_HUMAN_DIST
+    d_obst = float(ev.d_obstacle[e])
+    return {
+        "step": int(state.t[e]),
+        "outcome": outcome,
+        "is_success": outcome == OUTCOME_SUCCESS,
+        "collision_human": outcome == OUTCOME_COLLISION_HUMAN,
+        "collision_obstacle": outcome == OUTCOME_COLLISION_OBSTACLE,
+        "timeout": outcome == OUTCOME_TIMEOUT,
+        "reward": float(ev.reward[e]),
+        "d_min": d_min,
+        "d_obstacle": d_obst if math.isfinite(d_obst) else NO_HUMAN_DIST,
+        "d_goal": float(ev.d_goal[e]),
+        "discomfort": d_min < cfg.reward.discomfort_dist_m,
+        "intrusion": d_min < cfg.personal_space_m,
+        "speed": float(np.hypot(state.robot_vel[e, 0], state.robot_vel[e, 1])),
+        "path_m": float(ev.path_m[e]),
+        "jerk": float(jerk),
+        "n_humans": int(np.count_nonzero(state.ped_active[e])),
+        "n_visible": int(n_visible),
+        "layout": int(state.layout[e]),
+    }

@@ -58,6 +58,7 @@ class HeroNavVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator] = []
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._options: dict[str, Any] = {}
+        self._mask_keys = tuple("_" + k for k in INFO_KEYS)
 
     @property
     def np_random_list(self) -> list[np.random.Generator]:
@@ -103,15 +104,13 @@ class HeroNavVectorEnv(VectorEnv):
             self._reset_one(int(e))
         self._autoreset[mask] = False
         obs = self.observer.observe(self.state)
-        info = batch_info(self.config, self.state, self.observer.visible(self.state))
+        info = batch_info(self.config, self.state, self.observer.n_visible)
         return obs, self._vector_info(info)
 
     def _vector_info(self, info: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        out = dict(info)
         ones = np.ones(self.num_envs, dtype=bool)
-        for k in INFO_KEYS:
-            out["_" + k] = ones
-        return out
+        info.update(dict.fromkeys(self._mask_keys, ones))
+        return info
 
     def step(self, actions):
         """Step every sub-env; sub-envs that finished on the previous call are reset instead."""
@@ -139,18 +138,19 @@ class HeroNavVectorEnv(VectorEnv):
         for e, row in fresh_rows.items():
             self.state.put(e, row)
             self._kin.reset_env(e)
-        info = batch_info(self.config, self.state, self.observer.visible(self.state), ev, jerk)
-        reward = ev.reward.astype(np.float64)
+        # The observation first: it counts the visible pedestrians of this state for the info.
+        obs = self.observer.observe(self.state)
+        info = batch_info(self.config, self.state, self.observer.n_visible, ev, jerk)
+        reward = ev.reward.copy()
         term = ev.terminated.copy()
         trunc = ev.truncated.copy()
         if fresh_rows:
-            fresh = batch_info(self.config, self.state, self.observer.visible(self.state))
+            fresh = batch_info(self.config, self.state, self.observer.n_visible)
             for k in info:
                 info[k] = np.where(reset_now, fresh[k], info[k])
             reward[reset_now] = 0.0
             term[reset_now] = False
             trunc[reset_now] = False
-        obs = self.observer.observe(self.state)
         self._autoreset = term | trunc
         return obs, reward, term, trunc, self._vector_info(info)
 

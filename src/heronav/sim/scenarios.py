@@ -5,6 +5,8 @@ the generator passed in (the env's ``np_random``).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from heronav.layouts import (
@@ -42,54 +44,53 @@ def crowdnav_humans(
     Returns:
         ``(starts, goals)``, each ``(n, 2)``.
     """
-    pos = [np.asarray(robot_start, dtype=np.float64)]
-    goals = [np.asarray(robot_goal, dtype=np.float64)]
-    radii = [robot_radius_m]
+    # Scalar Python arithmetic (the operations of the array formulation, in the same order):
+    # rejection sampling draws many candidates and array calls would dominate the reset.
+    pos = [(float(robot_start[0]), float(robot_start[1]))]
+    goals = [(float(robot_goal[0]), float(robot_goal[1]))]
+    lims = [radius_m + robot_radius_m + separation_m]
+    lim_h = radius_m + radius_m + separation_m
+
+    def clear(x: float, y: float, pts: list[tuple[float, float]]) -> bool:
+        for (qx, qy), lim in zip(pts, lims, strict=True):
+            dx, dy = qx - x, qy - y
+            if math.sqrt(dx * dx + dy * dy) < lim:
+                return False
+        return True
+
     for _ in range(n):
         if rule == "circle_crossing":
             while True:
                 angle = rng.random() * np.pi * 2
                 px_noise = (rng.random() - 0.5) * v_pref
                 py_noise = (rng.random() - 0.5) * v_pref
-                p = np.array(
-                    [
-                        circle_radius_m * np.cos(angle) + px_noise,
-                        circle_radius_m * np.sin(angle) + py_noise,
-                    ]
-                )
-                lim = radius_m + np.asarray(radii) + separation_m
-                dp = np.linalg.norm(np.asarray(pos) - p, axis=1)
-                dg = np.linalg.norm(np.asarray(goals) - p, axis=1)
-                if not np.any((dp < lim) | (dg < lim)):
+                x = float(circle_radius_m * np.cos(angle) + px_noise)
+                y = float(circle_radius_m * np.sin(angle) + py_noise)
+                if clear(x, y, pos) and clear(x, y, goals):
                     break
-            g = -p
+            g = (-x, -y)
         elif rule == "square_crossing":
             sign = -1.0 if rng.random() > 0.5 else 1.0
             while True:
-                p = np.array(
-                    [
-                        rng.random() * square_width_m * 0.5 * sign,
-                        (rng.random() - 0.5) * square_width_m,
-                    ]
-                )
-                lim = radius_m + np.asarray(radii) + separation_m
-                if not np.any(np.linalg.norm(np.asarray(pos) - p, axis=1) < lim):
+                x = rng.random() * square_width_m * 0.5 * sign
+                y = (rng.random() - 0.5) * square_width_m
+                if clear(x, y, pos):
                     break
             while True:
-                g = np.array(
-                    [
-                        rng.random() * square_width_m * 0.5 * -sign,
-                        (rng.random() - 0.5) * square_width_m,
-                    ]
-                )
-                if not np.any(np.linalg.norm(np.asarray(goals) - g, axis=1) < lim):
+                gx = rng.random() * square_width_m * 0.5 * -sign
+                gy = (rng.random() - 0.5) * square_width_m
+                if clear(gx, gy, goals):
                     break
+            g = (gx, gy)
         else:
             raise ValueError(f"crowd_rule: {rule!r} is not circle_crossing or square_crossing")
-        pos.append(p)
+        pos.append((x, y))
         goals.append(g)
-        radii.append(radius_m)
-    return np.asarray(pos[1:]).reshape(n, 2), np.asarray(goals[1:]).reshape(n, 2)
+        lims.append(lim_h)
+    return (
+        np.array(pos[1:], dtype=np.float64).reshape(n, 2),
+        np.array(goals[1:], dtype=np.float64).reshape(n, 2),
+    )
 
 
 def crowdnav_new_goal(cfg: EnvConfig, rng: np.random.Generator) -> np.ndarray:

@@ -22,23 +22,32 @@ from heronav.crowd import (
     personalities,
 )
 from heronav.layouts import Layout, load_layout, splits
-from heronav.sim.actions import robot_motion
-from heronav.sim.collision import pack_segments, sweep_collisions
+from heronav.sim.collision import pack_segments
 from heronav.sim.config import EnvConfig
-from heronav.sim.reward import reward
 from heronav.sim.scenarios import (
     crowdnav_humans,
     crowdnav_new_goal,
     layout_episode,
     layout_pedestrian_goal,
 )
-from heronav.sim.state import (
-    OUTCOME_COLLISION_HUMAN,
-    OUTCOME_COLLISION_OBSTACLE,
-    OUTCOME_RUNNING,
-    OUTCOME_SUCCESS,
-    OUTCOME_TIMEOUT,
-    WorldState,
+from heronav.sim.state import WorldState
+from heronav.sim.transition import (
+    B_COL_H,
+    B_COL_O,
+    B_GOAL,
+    B_TERM,
+    B_TRUNC,
+    F_D_GOAL,
+    F_D_MIN,
+    F_D_OBST,
+    F_PATH,
+    F_REWARD,
+    F_T_HIT,
+    I_HIT,
+    I_OUTCOME,
+    after_crowd,
+    before_crowd,
+    kernel_params,
 )
 
 
@@ -136,6 +145,8 @@ class Simulator:
         }
         self._crowd: Crowd | None = None
         self._crowd_key: bytes | None = None
+        self._par = kernel_params(cfg)
+        self._radii_cache: tuple[np.ndarray, np.ndarray] | None = None
         self._ei = np.arange(self.n_env)[:, None]
         self._ni = np.arange(n)[None, :]
 
@@ -314,6 +325,10 @@ class Simulator:
     ) -> tuple[WorldState, Events]:
         """One step of every env: robot, pedestrians, swept collisions, reward (Eq. 2).
 
+        Two compiled kernels around the crowd core's compiled step
+        (:mod:`heronav.sim.transition`); only pedestrians taking a new goal (rare) go back to
+        Python for routing.
+
         Args:
             state: the state (unchanged unless ``inplace``).
             action_params: ``(E, 2)`` robot action parameters (velocity for holonomic,
@@ -324,101 +339,101 @@ class Simulator:
         Returns:
             ``(next_state, events)``.
         """
-        cfg = self.cfg
         s = state if inplace else state.copy()
-        dt = cfg.dt_s
-        vel, theta = robot_motion(s.robot_theta, action_params, cfg.robot.kinematics)
-        p0 = s.robot_pos.copy()
-        p1 = p0 + vel * dt
-        q0 = s.ped_pos.copy()
+        ne, n = s.ped_pos.shape[:2]
+        params = np.ascontiguousarray(action_params, dtype=np.float64).reshape(ne, 2)
+        vel = np.empty((ne, 2))
+        theta = np.empty(ne)
+        p1 = np.empty((ne, 2))
         crowd = self._crowd_for(s)
-        crowd.goals[...] = self.steer_targets(s)
-        crowd.positions[...] = s.ped_pos
-        crowd.velocities[...] = s.ped_vel
-        crowd.step()
-        s.ped_pos[...] = crowd.positions
-        s.ped_vel[...] = crowd.velocities
-        s.ped_pos[~s.ped_active] = 0.0
-        s.ped_vel[~s.ped_active] = 0.0
-        ne = s.n_env
-        d_min = np.empty(ne)
-        hit = np.empty(ne, dtype=np.int64)
-        t_hit = np.empty(ne)
-        d_obst = np.empty(ne)
-        t_obst = np.empty(ne)
-        sweep_collisions(
-            p0,
+        cpos, cvel = crowd.positions, crowd.velocities
+        before_crowd(
+            self._par,
+            params,
+            s.robot_pos,
+            s.robot_theta,
+            vel,
+            theta,
             p1,
-            np.full(ne, cfg.robot.radius_m),
-            q0,
             s.ped_pos,
-            np.full(s.ped_active.shape, cfg.crowd.radius_m),
+            s.ped_vel,
+            s.ped_wp,
+            s.ped_wp_n,
+            s.ped_wp_i,
+            cpos,
+            cvel,
+            crowd.goals,
+        )
+        crowd.step()
+        robot_r, ped_r = self._radii(ne, n)
+        ev_f = np.empty((7, ne))
+        ev_i = np.empty((2, ne), dtype=np.int64)
+        ev_b = np.empty((5, ne), dtype=bool)
+        todo = np.empty((ne, n), dtype=bool)
+        n_todo = after_crowd(
+            self._par,
+            robot_r,
+            ped_r,
+            s.t,
+            s.layout,
+            s.robot_pos,
+            s.robot_vel,
+            s.robot_theta,
+            s.robot_goal,
+            vel,
+            theta,
+            p1,
+            s.ped_pos,
+            s.ped_vel,
             s.ped_active,
+            s.ped_goal,
+            s.ped_dwell,
+            s.ped_wp_n,
+            s.ped_wp_i,
+            s.ped_hist,
+            cpos,
+            cvel,
             self.segments,
             self.segment_offsets,
-            s.layout,
-            d_min,
-            hit,
-            t_hit,
-            d_obst,
-            t_obst,
+            ev_f,
+            ev_i,
+            ev_b,
+            todo,
         )
-        s.robot_pos[...] = p1
-        s.robot_vel[...] = vel
-        s.robot_theta[...] = theta
-        s.t += 1
-        s.ped_hist[:, :, :-1] = s.ped_hist[:, :, 1:]
-        s.ped_hist[:, :, -1] = s.ped_pos
-        self._arrivals(s, rngs)
-
-        col_h = hit >= 0
-        col_o = (d_obst < 0.0) & ~col_h
-        d_goal = np.linalg.norm(p1 - s.robot_goal, axis=1)
-        goal = (d_goal < cfg.robot.goal_tolerance_m) & ~col_h & ~col_o
-        terminated = col_h | col_o | goal
-        truncated = (s.t >= cfg.max_steps) & ~terminated
-        outcome = np.full(ne, OUTCOME_RUNNING, dtype=np.int64)
-        outcome[truncated] = OUTCOME_TIMEOUT
-        outcome[goal] = OUTCOME_SUCCESS
-        outcome[col_o] = OUTCOME_COLLISION_OBSTACLE
-        outcome[col_h] = OUTCOME_COLLISION_HUMAN
-        r = reward(s.t, d_min, col_h, col_o, goal, cfg.reward, dt)
+        if n_todo:
+            self._new_goals(s, todo, rngs)
         ev = Events(
-            reward=r,
-            outcome=outcome,
-            terminated=terminated,
-            truncated=truncated,
-            d_min=d_min,
-            d_obstacle=d_obst,
-            d_goal=d_goal,
-            collision_human=col_h,
-            collision_obstacle=col_o,
-            reached_goal=goal,
-            hit_human=hit,
-            t_hit=t_hit,
-            path_m=np.linalg.norm(p1 - p0, axis=1),
+            reward=ev_f[F_REWARD],
+            outcome=ev_i[I_OUTCOME],
+            terminated=ev_b[B_TERM],
+            truncated=ev_b[B_TRUNC],
+            d_min=ev_f[F_D_MIN],
+            d_obstacle=ev_f[F_D_OBST],
+            d_goal=ev_f[F_D_GOAL],
+            collision_human=ev_b[B_COL_H],
+            collision_obstacle=ev_b[B_COL_O],
+            reached_goal=ev_b[B_GOAL],
+            hit_human=ev_i[I_HIT],
+            t_hit=ev_f[F_T_HIT],
+            path_m=ev_f[F_PATH],
         )
         return s, ev
 
-    def _arrivals(self, s: WorldState, rngs: list[np.random.Generator] | None) -> None:
-        """Dwell countdown at the goal; new goals (and routes) for those done lingering."""
-        final = s.ped_wp_i >= s.ped_wp_n - 1
-        at_goal = (
-            final
-            & s.ped_active
-            & (np.linalg.norm(s.ped_goal - s.ped_pos, axis=-1) < self.cfg.crowd.arrival_m)
-        )
-        if not at_goal.any():
-            return
-        s.ped_dwell[at_goal] -= self.cfg.dt_s
-        if not self.cfg.crowd.new_goal_on_arrival:
-            return
-        todo = np.argwhere(at_goal & (s.ped_dwell <= 0.0))
-        if not len(todo):
-            return
+    def _radii(self, ne: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+        if self._radii_cache is None or self._radii_cache[1].shape != (ne, n):
+            self._radii_cache = (
+                np.full(ne, self.cfg.robot.radius_m),
+                np.full((ne, n), self.cfg.crowd.radius_m),
+            )
+        return self._radii_cache
+
+    def _new_goals(
+        self, s: WorldState, todo: np.ndarray, rngs: list[np.random.Generator] | None
+    ) -> None:
+        """New goals (and routes) for the pedestrians done lingering at theirs (``todo``)."""
         if rngs is None:
             raise ValueError("rngs: a generator per env is needed when pedestrians take new goals")
-        for e, i in todo:  # goal changes only (rare): routing is not per step
+        for e, i in np.argwhere(todo):  # goal changes only (rare): routing is not per step
             rng = rngs[e]
             if s.layout[e] < 0:
                 s.set_route(e, i, crowdnav_new_goal(self.cfg, rng)[None], 0.0)

@@ -1,0 +1,236 @@
+"""The per-step work of the batched transition, fused into two compiled kernels (DESIGN.md
+"Performance design"): :func:`before_crowd` (robot motion, waypoint steering and the crowd's
+inputs) and :func:`after_crowd` (pedestrian update, swept collisions, history, arrivals,
+outcome and the reward of Eq. 2). The crowd core's compiled step runs between them.
+
+Both compute exactly what the numpy formulation in :mod:`heronav.sim.actions`,
+:mod:`heronav.sim.reward` and :func:`heronav.sim.collision.sweep_collisions` computes (same
+operations in the same order; ``tests/envs/test_envs_regression.py``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from heronav.sim.collision import sweep_collisions
+from heronav.sim.config import EnvConfig
+
+# Layout of the float parameter vector of the kernels.
+P_DT, P_ARRIVAL, P_V_PREF, P_GOAL_TOL, P_MAX_STEPS = 0, 1, 2, 3, 4
+P_TIME_PEN, P_DIS_W, P_DIS_D, P_R_GOAL, P_R_HUMAN, P_R_OBST = 5, 6, 7, 8, 9, 10
+P_UNICYCLE, P_NEW_GOALS = 11, 12
+N_PARAMS = 13
+
+# Rows of the float, int and bool event arrays written by :func:`after_crowd`.
+F_REWARD, F_D_MIN, F_D_OBST, F_D_GOAL, F_T_HIT, F_PATH, F_T_OBST = range(7)
+I_OUTCOME, I_HIT = range(2)
+B_TERM, B_TRUNC, B_COL_H, B_COL_O, B_GOAL = range(5)
+
+
+def kernel_params(cfg: EnvConfig) -> np.ndarray:
+    """The kernels' float parameters of a config."""
+    p = np.zeros(N_PARAMS)
+    p[P_DT] = cfg.dt_s
+    p[P_ARRIVAL] = cfg.crowd.arrival_m
+    p[P_V_PREF] = cfg.crowd.v_pref
+    p[P_GOAL_TOL] = cfg.robot.goal_tolerance_m
+    p[P_MAX_STEPS] = cfg.max_steps
+    rw = cfg.reward
+    p[P_TIME_PEN] = rw.time_penalty
+    p[P_DIS_W] = rw.discomfort_weight
+    p[P_DIS_D] = rw.discomfort_dist_m
+    p[P_R_GOAL] = rw.goal
+    p[P_R_HUMAN] = rw.collision_human
+    p[P_R_OBST] = rw.collision_obstacle
+    p[P_UNICYCLE] = cfg.robot.kinematics == "unicycle"
+    p[P_NEW_GOALS] = cfg.crowd.new_goal_on_arrival
+    return p
+
+
+@njit(cache=True)
+def before_crowd(
+    par,
+    action,
+    robot_pos,
+    robot_theta,
+    vel,
+    theta,
+    p1,
+    ped_pos,
+    ped_vel,
+    wp,
+    wp_n,
+    wp_i,
+    crowd_pos,
+    crowd_vel,
+    crowd_goal,
+):
+    """Robot motion and the crowd's inputs, for every env.
+
+    Writes the robot's velocity ``vel``, heading ``theta`` and end position ``p1`` (as
+    :func:`~heronav.sim.actions.robot_motion`), advances the waypoint indices ``wp_i`` of the
+    pedestrians within ``arrival_m`` of an intermediate waypoint, and fills the crowd's live
+    arrays: positions, velocities and steering targets (toward an intermediate waypoint pushed
+    out along the ray to keep v_pref, else the goal itself).
+    """
+    dt = par[P_DT]
+    arrive = par[P_ARRIVAL]
+    v_pref = par[P_V_PREF]
+    unicycle = par[P_UNICYCLE] != 0.0
+    n_env, n = ped_pos.shape[0], ped_pos.shape[1]
+    for e in range(n_env):
+        a0, a1 = action[e, 0], action[e, 1]
+        if unicycle:
+            th = (robot_theta[e] + a1 + math.pi) % (2 * math.pi) - math.pi
+            vx, vy = a0 * math.cos(th), a0 * math.sin(th)
+        else:
+            vx, vy = a0, a1
+            th = math.atan2(a1, a0) if math.hypot(a0, a1) > 1e-9 else robot_theta[e]
+        vel[e, 0], vel[e, 1] = vx, vy
+        theta[e] = th
+        p1[e, 0] = robot_pos[e, 0] + vx * dt
+        p1[e, 1] = robot_pos[e, 1] + vy * dt
+        for i in range(n):
+            px, py = ped_pos[e, i, 0], ped_pos[e, i, 1]
+            k = wp_i[e, i]
+            inter = k < wp_n[e, i] - 1
+            if inter:
+                dx, dy = wp[e, i, k, 0] - px, wp[e, i, k, 1] - py
+                if math.sqrt(dx * dx + dy * dy) < arrive:
+                    k += 1
+                    wp_i[e, i] = k
+                    inter = k < wp_n[e, i] - 1
+            cx, cy = wp[e, i, k, 0], wp[e, i, k, 1]
+            if inter:
+                dx, dy = cx - px, cy - py
+                push = max(1.0, v_pref / max(math.sqrt(dx * dx + dy * dy), 1e-9))
+                cx, cy = px + dx * push, py + dy * push
+            crowd_goal[e, i, 0], crowd_goal[e, i, 1] = cx, cy
+            crowd_pos[e, i, 0], crowd_pos[e, i, 1] = px, py
+            crowd_vel[e, i, 0], crowd_vel[e, i, 1] = ped_vel[e, i, 0], ped_vel[e, i, 1]
+
+
+@njit(cache=True)
+def after_crowd(
+    par,
+    robot_r,
+    ped_r,
+    t,
+    layout,
+    robot_pos,
+    robot_vel,
+    robot_theta,
+    robot_goal,
+    vel,
+    theta,
+    p1,
+    ped_pos,
+    ped_vel,
+    ped_active,
+    ped_goal,
+    ped_dwell,
+    wp_n,
+    wp_i,
+    hist,
+    crowd_pos,
+    crowd_vel,
+    segs,
+    seg_off,
+    ev_f,
+    ev_i,
+    ev_b,
+    todo,
+):
+    """Everything after the crowd's step, for every env (state updated in place).
+
+    Swept collisions of the robot's straight move against the pedestrians (from ``ped_pos`` to
+    ``crowd_pos``) and the layout's segments; the new pedestrian and robot state (inactive slots
+    zero), ``t + 1``, the history shift; the dwell countdown at the goal and ``todo`` (True:
+    takes a new goal now); outcome codes, termination and the reward of Eq. 2 into the event
+    rows ``ev_f`` / ``ev_i`` / ``ev_b``; ``robot_r`` ``(E,)`` and ``ped_r`` ``(E, N)`` are the
+    collision radii. Returns the number of pedestrians taking a new goal.
+    """
+    dt = par[P_DT]
+    n_env, n = ped_pos.shape[0], ped_pos.shape[1]
+    sweep_collisions(
+        robot_pos,
+        p1,
+        robot_r,
+        ped_pos,
+        crowd_pos,
+        ped_r,
+        ped_active,
+        segs,
+        seg_off,
+        layout,
+        ev_f[F_D_MIN],
+        ev_i[I_HIT],
+        ev_f[F_T_HIT],
+        ev_f[F_D_OBST],
+        ev_f[F_T_OBST],
+    )
+    arrive = par[P_ARRIVAL]
+    new_goals = par[P_NEW_GOALS] != 0.0
+    n_todo = 0
+    n_hist = hist.shape[2]
+    for e in range(n_env):
+        for i in range(n):
+            if ped_active[e, i]:
+                ped_pos[e, i, 0], ped_pos[e, i, 1] = crowd_pos[e, i, 0], crowd_pos[e, i, 1]
+                ped_vel[e, i, 0], ped_vel[e, i, 1] = crowd_vel[e, i, 0], crowd_vel[e, i, 1]
+            else:
+                ped_pos[e, i, 0] = ped_pos[e, i, 1] = 0.0
+                ped_vel[e, i, 0] = ped_vel[e, i, 1] = 0.0
+        dx, dy = p1[e, 0] - robot_pos[e, 0], p1[e, 1] - robot_pos[e, 1]
+        ev_f[F_PATH, e] = math.sqrt(dx * dx + dy * dy)
+        robot_pos[e, 0], robot_pos[e, 1] = p1[e, 0], p1[e, 1]
+        robot_vel[e, 0], robot_vel[e, 1] = vel[e, 0], vel[e, 1]
+        robot_theta[e] = theta[e]
+        t[e] += 1
+        for i in range(n):
+            for h in range(n_hist - 1):
+                hist[e, i, h, 0] = hist[e, i, h + 1, 0]
+                hist[e, i, h, 1] = hist[e, i, h + 1, 1]
+            hist[e, i, n_hist - 1, 0] = ped_pos[e, i, 0]
+            hist[e, i, n_hist - 1, 1] = ped_pos[e, i, 1]
+        for i in range(n):
+            todo[e, i] = False
+            if wp_i[e, i] >= wp_n[e, i] - 1 and ped_active[e, i]:
+                gx, gy = ped_goal[e, i, 0] - ped_pos[e, i, 0], ped_goal[e, i, 1] - ped_pos[e, i, 1]
+                if math.sqrt(gx * gx + gy * gy) < arrive:
+                    ped_dwell[e, i] -= dt
+                    if new_goals and ped_dwell[e, i] <= 0.0:
+                        todo[e, i] = True
+                        n_todo += 1
+        # Outcome priority: pedestrian > obstacle > goal > timeout (docs/env.md).
+        col_h = ev_i[I_HIT, e] >= 0
+        col_o = ev_f[F_D_OBST, e] < 0.0 and not col_h
+        gx, gy = p1[e, 0] - robot_goal[e, 0], p1[e, 1] - robot_goal[e, 1]
+        d_goal = math.sqrt(gx * gx + gy * gy)
+        goal = d_goal < par[P_GOAL_TOL] and not col_h and not col_o
+        term = col_h or col_o or goal
+        trunc = t[e] >= par[P_MAX_STEPS] and not term
+        ev_f[F_D_GOAL, e] = d_goal
+        ev_b[B_COL_H, e], ev_b[B_COL_O, e], ev_b[B_GOAL, e] = col_h, col_o, goal
+        ev_b[B_TERM, e], ev_b[B_TRUNC, e] = term, trunc
+        if col_h:
+            ev_i[I_OUTCOME, e] = 2
+            r = par[P_R_HUMAN]
+        elif col_o:
+            ev_i[I_OUTCOME, e] = 3
+            r = par[P_R_OBST]
+        elif goal:
+            ev_i[I_OUTCOME, e] = 1
+            r = par[P_R_GOAL]
+        else:
+            ev_i[I_OUTCOME, e] = 4 if trunc else 0
+            # Eq. 2 alive terms, as heronav.sim.reward.reward computes them.
+            r = -par[P_TIME_PEN] * float(t[e])
+            d = ev_f[F_D_MIN, e]
+            if d < par[P_DIS_D]:
+                r = r + par[P_DIS_W] * (d - par[P_DIS_D]) * dt
+        ev_f[F_REWARD, e] = r
+    return n_todo
