@@ -7,8 +7,11 @@ Frame (DESIGN.md, "Data model"): cell ``[row, col]`` covers the square
 
 from __future__ import annotations
 
+import math
+
 import cv2
 import numpy as np
+from numba import njit
 
 
 def world_to_cell(points: np.ndarray, origin_m: np.ndarray, resolution_m: float) -> np.ndarray:
@@ -72,19 +75,39 @@ def segment_is_clear(
     """
     a = np.asarray(a_rc, dtype=np.float64)
     b = np.asarray(b_rc, dtype=np.float64)
-    n = int(np.ceil(np.linalg.norm(b - a) / step_cells)) + 1
-    t = np.linspace(0.0, 1.0, max(n, 2))[:, None]
-    idx = np.floor(a + t * (b - a)).astype(np.int64)
+    return bool(
+        segment_is_clear_rc(
+            np.ascontiguousarray(blocked, dtype=np.bool_), a[0], a[1], b[0], b[1], step_cells
+        )
+    )
+
+
+@njit(cache=True)
+def segment_is_clear_rc(blocked, ar, ac, br, bc, step_cells):
+    """:func:`segment_is_clear` on scalars, compiled (routing calls it many times per path).
+
+    The samples are those of ``np.linspace(0, 1, n)`` (``k * (1 / (n - 1))``, the last exactly
+    1), so the result equals the array formulation's.
+    """
+    dr = br - ar
+    dc = bc - ac
+    n = max(int(math.ceil(math.sqrt(dr * dr + dc * dc) / step_cells)) + 1, 2)
     h, w = blocked.shape
-    if (idx < 0).any() or (idx[:, 0] >= h).any() or (idx[:, 1] >= w).any():
-        return False
-    if blocked[idx[:, 0], idx[:, 1]].any():
-        return False
-    # Consecutive samples in diagonal cells: the segment also crosses one of the two side cells.
-    diag = (np.abs(np.diff(idx, axis=0)) == 1).all(axis=1)
-    if diag.any():
-        # Conservative: either side cell blocked means the segment may graze its corner.
-        p, q = idx[:-1][diag], idx[1:][diag]
-        if blocked[p[:, 0], q[:, 1]].any() or blocked[q[:, 0], p[:, 1]].any():
+    step = 1.0 / (n - 1)
+    pr = -1
+    pc = -1
+    for k in range(n):
+        t = 1.0 if k == n - 1 else k * step + 0.0
+        r = int(math.floor(ar + t * dr))
+        c = int(math.floor(ac + t * dc))
+        if r < 0 or c < 0 or r >= h or c >= w:
             return False
+        if blocked[r, c]:
+            return False
+        # consecutive samples in diagonal cells: the segment may graze either side cell
+        if k > 0 and abs(r - pr) == 1 and abs(c - pc) == 1:
+            if blocked[pr, c] or blocked[r, pc]:
+                return False
+        pr = r
+        pc = c
     return True

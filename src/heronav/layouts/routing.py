@@ -5,9 +5,11 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from skimage.graph import MCP_Geometric
 
-from heronav.geometry import cell_centres, segment_is_clear, world_to_cell
+from heronav.geometry import cell_centres, world_to_cell
+from heronav.geometry.grids import segment_is_clear_rc
 from heronav.layouts.layout import Layout
 
 BODY_RADIUS_M: float = 0.3
@@ -94,28 +96,37 @@ def geodesic_distance_field(
     return np.asarray(costs) * layout.resolution_m
 
 
-def _smooth(blocked: np.ndarray, cells: np.ndarray) -> list[int]:
+@njit(cache=True)
+def _smooth(blocked, cells, step_cells):
     """Greedy line-of-sight string pulling over a cell path; returns kept indices."""
-    keep = [0]
+    n = cells.shape[0]
+    keep = np.empty(n, dtype=np.int64)
+    keep[0] = 0
+    n_keep = 1
     i = 0
-    n = len(cells)
-    centres = cells + 0.5
     while i < n - 1:
         lo, hi = i + 1, n - 1
         # Furthest visible cell by binary search, then verified (visibility is not monotone).
         best = lo
+        ar = cells[i, 0] + 0.5
+        ac = cells[i, 1] + 0.5
         while lo <= hi:
             mid = (lo + hi) // 2
-            if segment_is_clear(blocked, centres[i], centres[mid], LOS_STEP_CELLS):
+            if segment_is_clear_rc(
+                blocked, ar, ac, cells[mid, 0] + 0.5, cells[mid, 1] + 0.5, step_cells
+            ):
                 best, lo = mid, mid + 1
             else:
                 hi = mid - 1
         j = best
-        while j > i + 1 and not segment_is_clear(blocked, centres[i], centres[j], LOS_STEP_CELLS):
+        while j > i + 1 and not segment_is_clear_rc(
+            blocked, ar, ac, cells[j, 0] + 0.5, cells[j, 1] + 0.5, step_cells
+        ):
             j -= 1
-        keep.append(j)
+        keep[n_keep] = j
+        n_keep += 1
         i = j
-    return keep
+    return keep[:n_keep]
 
 
 def geodesic_path(
@@ -154,7 +165,7 @@ def geodesic_path(
     mcp.find_costs([tuple(s)], [tuple(g)])
     cells = np.asarray(mcp.traceback(tuple(g)), dtype=np.float64)
     blocked = ~traversable(layout, radius_m)
-    keep = _smooth(blocked, cells)
+    keep = _smooth(np.ascontiguousarray(blocked), cells, LOS_STEP_CELLS)
     pts = cell_centres(cells[keep], layout.origin_m, layout.resolution_m)
     pts[0] = start_xy
     if len(pts) == 1:
