@@ -145,6 +145,7 @@ class Simulator:
         }
         self._crowd: Crowd | None = None
         self._crowd_key: bytes | None = None
+        self._crowd_obstacles: ObstacleBatch | None = None
         self._par = kernel_params(cfg)
         self._radii_cache: tuple[np.ndarray, np.ndarray] | None = None
         self._ei = np.arange(self.n_env)[:, None]
@@ -270,27 +271,41 @@ class Simulator:
     # ------------------------------------------------------------------ transition
 
     def _crowd_for(self, state: WorldState) -> Crowd:
+        """The compiled crowd of ``state``'s envs. It is built once per obstacle batch; new
+        crowd sizes, layouts of the pool and personalities are written into its live arrays."""
         lay = np.maximum(state.layout, 0)
         key = state.ped_active.tobytes() + lay.tobytes()
-        if self._crowd is None or key != self._crowd_key:
-            cfg = self.cfg
-            resp = None
-            if cfg.crowd.nash:
-                names = self.layout_names or ("open",)
-                resp = np.stack([self._alpha[names[int(k)]] for k in lay])
-            self._crowd = Crowd(
+        if self._crowd is not None and key == self._crowd_key:
+            return self._crowd
+        cfg = self.cfg
+        resp = None
+        if cfg.crowd.nash:
+            names = self.layout_names or ("open",)
+            resp = np.stack([self._alpha[names[int(k)]] for k in lay])
+        obstacles = self.obstacles_for(state)
+        if self._crowd is not None and obstacles is self._crowd_obstacles:
+            crowd = self._crowd
+            crowd.active[...] = state.ped_active
+            if obstacles is not None:
+                crowd.env_layout[...] = obstacles.env_layout
+            if resp is not None:
+                crowd.responsibility[...] = resp
+        else:
+            crowd = Crowd(
                 state.ped_pos,
                 state.ped_pos,
                 radii=cfg.crowd.radius_m + cfg.crowd.orca_safety_m,
                 max_speeds=cfg.crowd.v_pref,
-                obstacles=self.obstacles_for(state),
+                obstacles=obstacles,
                 params=self.orca_params,
                 responsibility=resp,
                 active=state.ped_active,
                 contact_guard=cfg.crowd.contact_guard,
             )
-            self._crowd_key = key
-        return self._crowd
+            self._crowd = crowd
+            self._crowd_obstacles = obstacles
+        self._crowd_key = key
+        return crowd
 
     def steer_targets(self, state: WorldState) -> np.ndarray:
         """Advance waypoint indices (in place) and return the ``(E, N, 2)`` steering targets.
