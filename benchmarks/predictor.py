@@ -51,7 +51,7 @@ def main() -> None:
 
     pred = Predictor.load()
     n_params = sum(p.numel() for p in pred.model.parameters())
-    print(f"model: {n_params} parameters")
+    print(f"model: {n_params} parameters (default weights, step {pred.dt_s} s)")
     rng = np.random.default_rng(0)
     print(f"{'peds':>5} {'predict (ms)':>13} {'sample x20 (ms)':>16} {'const. vel. (ms)':>17}")
     for n in (5, 10, 20, 50):

@@ -44,7 +44,7 @@ def test_train_then_eval_json(tmp_path, capsys):
     ("argv", "message"),
     [
         (["predict", "eval", "--test-scene", "zara3"], "unknown scene 'zara3'"),
-        (["predict", "train", "--dataset", "sim"], "not available yet"),
+        (["predict", "eval", "--dataset", "sim", "--test-scene", "eth"], "unknown scene 'eth'"),
         (["predict", "train", "--dataset", "sdd"], "unknown dataset 'sdd'"),
     ],
 )

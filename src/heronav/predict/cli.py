@@ -11,6 +11,11 @@ import json
 import shutil
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from heronav.predict.datasets import DatasetSource
+    from heronav.predict.windows import TrajectoryWindows
 
 DEFAULT_RUNS = "runs/predict"
 
@@ -22,8 +27,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=lambda args: (p.print_help(), 0)[1])
 
     t = sub.add_parser("train", help="train leave-one-out models (resumes from checkpoints)")
-    t.add_argument("--dataset", default="eth_ucy", help="trajectory source (eth_ucy; later sim)")
-    t.add_argument("--test-scene", default="all", help="held-out scene, or 'all' (one run each)")
+    t.add_argument("--dataset", default="eth_ucy", help="trajectory source: eth_ucy or sim")
+    t.add_argument(
+        "--test-scene",
+        default="all",
+        help="eth_ucy: held-out scene or 'all' (one run each); sim: crowd, layouts or 'all' "
+        "(one run on both)",
+    )
     t.add_argument("--epochs", type=int, default=None, help="override TrainConfig.epochs")
     t.add_argument("--seed", type=int, default=None, help="override TrainConfig.seed")
     t.add_argument("--config", default=None, help="YAML file of TrainConfig fields")
@@ -35,14 +45,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     t.set_defaults(func=_train)
 
     e = sub.add_parser("eval", help="ADE/FDE per scene: best-of-K, most likely, const. velocity")
-    e.add_argument("--dataset", default="eth_ucy")
-    e.add_argument("--test-scene", default="all")
+    e.add_argument("--dataset", default="eth_ucy", help="eth_ucy or sim")
+    e.add_argument(
+        "--test-scene", default="all", help="eth_ucy: eth ... zara2; sim: crowd, layouts; or all"
+    )
     e.add_argument("--samples", type=int, default=20, help="K of best-of-K")
     e.add_argument("--seed", type=int, default=0, help="sampling seed")
     e.add_argument(
         "--weights",
         default=None,
-        help="folder with SCENE/best.pt or DATASET_SCENE.pt files; the shipped weights by default",
+        help="a .pt file, or a folder with SCENE/best.pt or DATASET_SCENE.pt files (sim: all/"
+        "best.pt or sim.pt); the shipped weights by default. A model trained at another step "
+        "than the data is scored on the test windows resampled to its step",
     )
     e.add_argument("--shared-noise", action="store_true", help="one noise draw per trajectory")
     e.add_argument("--json", action="store_true", help="print one JSON object")
@@ -58,13 +72,13 @@ def _train(args: argparse.Namespace) -> int:
     import yaml
 
     from heronav.predict.config import TrainConfig
-    from heronav.predict.datasets import get_source, resolve_scenes
+    from heronav.predict.datasets import get_source, training_runs
     from heronav.predict.predictor import weights_dir
     from heronav.predict.train import train
 
     try:
         source = get_source(args.dataset)
-        scenes = resolve_scenes(source, args.test_scene)
+        scenes = training_runs(source, args.test_scene)
         data = yaml.safe_load(Path(args.config).read_text()) if args.config else {}
         if args.epochs is not None:
             data["epochs"] = args.epochs
@@ -91,28 +105,60 @@ def _train(args: argparse.Namespace) -> int:
         except ValueError as exc:
             return _fail(str(exc))
         if args.ship:
-            dst = weights_dir() / f"{source.name}_{scene}.pt"
+            one = source.one_model and scene == "all"
+            dst = weights_dir() / (f"{source.name}.pt" if one else f"{source.name}_{scene}.pt")
             shutil.copyfile(run / "best.pt", dst)
             print(f"shipped {run / 'best.pt'} -> {dst}")
     return 0
 
 
-def _weights_for(args: argparse.Namespace, dataset: str, scene: str) -> Path:
+def _weights_for(args: argparse.Namespace, source: DatasetSource, scene: str) -> Path:
     from heronav.predict.predictor import weights_path
 
+    dataset, one = source.name, source.one_model
     if args.weights is None:
-        return weights_path(scene, dataset)
+        return weights_path(dataset if one else scene, dataset)
     root = Path(args.weights)
-    for cand in (root / scene / "best.pt", root / f"{dataset}_{scene}.pt"):
+    if root.suffix == ".pt":
+        if not root.is_file():
+            raise ValueError(f"--weights {root}: no such file")
+        return root
+    cands = [root / scene / "best.pt", root / f"{dataset}_{scene}.pt"]
+    if one:
+        cands = [root / "all" / "best.pt", root / f"{dataset}.pt", *cands]
+    for cand in cands:
         if cand.exists():
             return cand
     raise ValueError(f"no weights for {dataset}/{scene} under {root}")
 
 
+def _test_windows(
+    source: DatasetSource, scene: str, obs_len: int, pred_len: int, dt_s: float, quiet: bool
+) -> TrajectoryWindows:
+    """Test windows of ``scene`` at the model's step ``dt_s`` (resampled if the data's differs).
+
+    The simulator's tracks are regenerated at ``dt_s``; other sources' windows are resampled,
+    which works when the model's step is the shorter (their windows then span long enough).
+    """
+    from heronav.predict import sim_dataset
+    from heronav.predict.windows import resample_windows
+
+    if abs(dt_s - source.dt_s) < 1e-9:
+        return source.load(scene, "test", obs_len=obs_len, pred_len=pred_len)
+    if not quiet:
+        print(f"note: {source.name}/{scene} resampled from {source.dt_s} s to the model's {dt_s} s")
+    if source.name == "sim":
+        cfg = sim_dataset.SimDataConfig(dt_s=dt_s)
+        return sim_dataset.load_split(scene, "test", obs_len=obs_len, pred_len=pred_len, config=cfg)
+    seq = obs_len + pred_len
+    full = source.load(scene, "test", obs_len=1, pred_len=seq - 1)
+    return resample_windows(full, source.dt_s, dt_s, obs_len, pred_len)
+
+
 def _eval(args: argparse.Namespace) -> int:
     from heronav.predict.datasets import get_source, resolve_scenes
     from heronav.predict.evaluate import evaluate
-    from heronav.predict.train import load_weights
+    from heronav.predict.train import load_meta, load_weights
 
     try:
         source = get_source(args.dataset)
@@ -121,9 +167,11 @@ def _eval(args: argparse.Namespace) -> int:
             raise ValueError(f"--samples {args.samples}: expected >= 1")
         results = {}
         for scene in scenes:
-            model = load_weights(_weights_for(args, source.name, scene))
+            path = _weights_for(args, source, scene)
+            model = load_weights(path)
+            dt_s = float(load_meta(path).get("dt_s", source.dt_s))
             c = model.config
-            test = source.load(scene, "test", obs_len=c.obs_len, pred_len=c.pred_len)
+            test = _test_windows(source, scene, c.obs_len, c.pred_len, dt_s, args.json)
             results[scene] = evaluate(
                 model,
                 test,

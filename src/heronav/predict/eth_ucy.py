@@ -122,8 +122,15 @@ def windows_from_annotations(
     pred_len: int = 12,
     min_peds: int = 2,
     name: str = "",
+    stride: int = 1,
 ) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Cut one recording's annotations ``[L, 4]`` into windows (rules in the module docstring)."""
+    """Cut one recording's annotations ``[L, 4]`` into windows (rules in the module docstring).
+
+    ``stride`` (1 for ETH/UCY) keeps only windows starting at every ``stride``-th frame; the
+    simulated-crowd dataset (:mod:`heronav.predict.sim_dataset`) uses it.
+    """
+    if stride < 1:
+        raise ValueError(f"{name}: stride {stride}, expected >= 1")
     seq_len = obs_len + pred_len
     frames, frame_idx = np.unique(ann[:, 0], return_inverse=True)
     peds, ped_idx = np.unique(ann[:, 1], return_inverse=True)
@@ -141,6 +148,8 @@ def windows_from_annotations(
     csum = np.concatenate((np.zeros((1, p), np.int64), np.cumsum(present, axis=0)))
     complete = (csum[seq_len:] - csum[:-seq_len]) == seq_len
     for s in np.nonzero(complete.sum(axis=1) >= min_peds)[0]:
+        if s % stride:
+            continue
         cols = np.nonzero(complete[s])[0]
         traj = pos[s : s + seq_len, cols].transpose(1, 0, 2)  # [N, seq_len, 2]
         out.append((traj[:, :obs_len], traj[:, obs_len:]))

@@ -15,12 +15,18 @@ import torch
 
 from heronav.predict.gaussian import displacements_from_noise, to_positions
 from heronav.predict.model import STGCN
-from heronav.predict.train import load_weights
+from heronav.predict.train import load_meta, load_weights
 
 SHIPPED: tuple[str, ...] = ("eth", "hotel", "univ", "zara1", "zara2")
-"""Shipped ETH/UCY leave-one-out models, named by the held-out scene."""
-DEFAULT_WEIGHTS = "eth"
-"""Default model: trained on hotel, univ, zara1, zara2 (not on ETH, whose steps are ~0.67 s)."""
+"""Shipped ETH/UCY leave-one-out models (0.4 s steps), named by the held-out scene."""
+SIM_WEIGHTS = "sim"
+"""The shipped simulator model (``weights/sim.pt``): trained on HERO-Sim crowds at 0.25 s."""
+MODELS: tuple[str, ...] = (SIM_WEIGHTS, *SHIPPED)
+"""Every shipped model name."""
+DEFAULT_WEIGHTS = SIM_WEIGHTS
+"""Default model: the simulator model, whose 0.25 s step is HERO-Sim's, so the navigation policy
+feeds its own pedestrian history directly (docs/predict.md, decision 14). For real 0.4 s data use
+an ETH/UCY model (``"eth"``: trained on hotel, univ, zara1, zara2)."""
 
 
 def weights_dir() -> Path:
@@ -29,13 +35,14 @@ def weights_dir() -> Path:
 
 
 def weights_path(name: str, dataset: str = "eth_ucy") -> Path:
-    """Path of shipped weights ``name`` (a held-out scene), or ``name`` itself if it is a file."""
+    """Path of shipped weights ``name`` (``"sim"`` or an ETH/UCY held-out scene), or ``name``
+    itself if it is a ``.pt`` file."""
     p = Path(name)
     if p.suffix == ".pt" and p.exists():
         return p
-    if name not in SHIPPED:
-        raise ValueError(f"unknown weights {name!r}: expected one of {SHIPPED} or a .pt file")
-    path = weights_dir() / f"{dataset}_{name}.pt"
+    if name not in MODELS:
+        raise ValueError(f"unknown weights {name!r}: expected one of {MODELS} or a .pt file")
+    path = weights_dir() / (f"{name}.pt" if name == SIM_WEIGHTS else f"{dataset}_{name}.pt")
     if not path.exists():
         raise ValueError(f"shipped weights {path} are missing (train with heronav predict train)")
     return path
@@ -46,7 +53,8 @@ class Predictor:
 
     Args:
         model: a trained :class:`STGCN`.
-        dt_s: time step the model was trained at (ETH/UCY: 0.4 s); histories must use it.
+        dt_s: time step the model was trained at (ETH/UCY: 0.4 s; the simulator model: 0.25 s,
+            HERO-Sim's step); histories must use it. :meth:`load` reads it from the file.
         compiled: run a frozen TorchScript trace of ``model`` (built on first use; about half
             the per-call overhead of eager mode; the same numbers, tested).
     """
@@ -72,8 +80,11 @@ class Predictor:
 
     @classmethod
     def load(cls, name: str = DEFAULT_WEIGHTS) -> Predictor:
-        """Load shipped weights by held-out scene name (default :data:`DEFAULT_WEIGHTS`) or path."""
-        return cls(load_weights(weights_path(name)))
+        """Load shipped weights by name (default :data:`DEFAULT_WEIGHTS`, the simulator model;
+        or an ETH/UCY held-out scene, see :data:`MODELS`) or a ``.pt`` path, with
+        ``weights_only=True``; :attr:`dt_s` is the step stored in the file (0.4 s if absent)."""
+        path = weights_path(name)
+        return cls(load_weights(path), dt_s=float(load_meta(path).get("dt_s", 0.4)))
 
     def _check(self, history: np.ndarray) -> torch.Tensor:
         h = np.asarray(history, dtype=np.float32)

@@ -78,6 +78,12 @@ def save_weights(model: STGCN, path: str | Path, meta: dict[str, Any] | None = N
     )
 
 
+def load_meta(path: str | Path) -> dict[str, Any]:
+    """The ``meta`` dict of a weights file (dataset, test scene, ``dt_s``, epoch, scores)."""
+    blob = torch.load(path, map_location="cpu", weights_only=True)
+    return dict(blob.get("meta", {}))
+
+
 def load_weights(path: str | Path) -> STGCN:
     """Load a file written by :func:`save_weights` (with ``weights_only=True``)."""
     blob = torch.load(path, map_location="cpu", weights_only=True)

@@ -165,3 +165,33 @@ def scale_batch(batch: Batch, rng: np.random.Generator, low: float, high: float)
     s = np.exp(rng.uniform(np.log(low), np.log(high), size=batch.obs.shape[0]))
     f = torch.from_numpy(s.astype(np.float32))[:, None, None, None]
     return Batch(batch.obs * f, batch.future * f, batch.mask)
+
+
+def resample_windows(
+    data: TrajectoryWindows, src_dt_s: float, dst_dt_s: float, obs_len: int, pred_len: int
+) -> TrajectoryWindows:
+    """Linearly resample every window of ``data`` to ``obs_len + pred_len`` steps of ``dst_dt_s``.
+
+    Each window's positions (observed then future, ``src_dt_s`` apart) are interpolated at
+    ``0, dst_dt_s, 2 dst_dt_s, ...`` from its first frame; the window must span that long
+    (``ValueError`` otherwise). Used to score a model on data of another step (the 0.25 s
+    simulator model on ETH/UCY's 0.4 s windows).
+    """
+    if src_dt_s <= 0 or dst_dt_s <= 0:
+        raise ValueError(f"resample_windows: steps {src_dt_s}, {dst_dt_s} must be > 0")
+    full = np.concatenate((data.obs, data.future), axis=1).astype(np.float64)
+    seq = obs_len + pred_len
+    span = (full.shape[1] - 1) * src_dt_s
+    if (seq - 1) * dst_dt_s > span + 1e-9:
+        raise ValueError(
+            f"resample_windows: {seq} steps of {dst_dt_s} s need {(seq - 1) * dst_dt_s:.2f} s, "
+            f"the windows of {data.name!r} span {span:.2f} s"
+        )
+    t_src = np.arange(full.shape[1]) * src_dt_s
+    t_dst = np.arange(seq) * dst_dt_s
+    out = np.empty((full.shape[0], seq, 2))
+    for p in range(full.shape[0]):
+        for c in range(2):
+            out[p, :, c] = np.interp(t_dst, t_src, full[p, :, c])
+    out = out.astype(np.float32)
+    return TrajectoryWindows(out[:, :obs_len], out[:, obs_len:], data.offsets.copy(), data.name)
