@@ -13,25 +13,36 @@ from heronav.layouts import (
     split_of,
     splits,
 )
-from heronav.layouts.registry import make_splits
+from heronav.layouts.registry import EXCLUDED, catalog, catalog_entry, make_splits
 from heronav.layouts.routing import components
 
 ALL = layout_names()
-# Known defect: the outer wall of this plan has a gap wider than MAX_GAP_CLOSE_CELLS, so most of
-# its rooms are classified as exterior (6 m^2 remain). Tracked in docs/layouts.md.
-LEAKY = {"r2v/8d536c12be507b5e0f2ee771f561"}
 
 
-def test_there_are_337_layouts():
+def test_there_are_336_shipped_layouts():
     assert len(layout_names("procthor")) == 37
-    assert len(layout_names("r2v")) == 300
+    # 300 R2V plans in the data, one excluded (its outer wall leaks; docs/layouts.md)
+    assert len(layout_names("r2v")) == 299
+    assert not set(EXCLUDED) & set(ALL)
+
+
+def test_catalog_lists_every_shipped_layout_with_its_computed_figures():
+    cat = catalog()
+    assert sorted(cat) == sorted(ALL)
+    for name in ALL[::60]:  # a sample across both sources; the full check is the slow one
+        assert cat[name] == catalog_entry(name), name
+
+
+@pytest.mark.slow
+def test_catalog_equals_computed_for_every_layout():
+    cat = catalog()
+    for name in ALL:
+        assert cat[name] == catalog_entry(name), name
 
 
 @pytest.mark.parametrize("name", ALL)
 def test_every_shipped_layout_loads(name):
     lay = load_layout(name)
-    if name in LEAKY:
-        pytest.xfail("outer wall gap floods the rooms")
     assert lay.semantic.dtype == np.uint8 and lay.resolution_m == 0.05
     assert lay.semantic.max() < len(CATEGORIES)
     border = np.concatenate(
@@ -195,7 +206,9 @@ def test_splits_are_fixed_disjoint_and_complete():
     assert {k: list(v) for k, v in s.items()} == make_splits()
     names = [n for v in s.values() for n in v]
     assert sorted(names) == sorted(ALL) and len(set(names)) == len(names)
-    assert (len(s["train"]), len(s["val"]), len(s["test"])) == (236, 34, 67)
+    # the split rule runs over all 337 plans, then the excluded one is dropped (it was train)
+    assert (len(s["train"]), len(s["val"]), len(s["test"])) == (235, 34, 67)
+    assert not set(EXCLUDED) & set(names)
     assert split_of("procthor/houses_20/house_3") in ("train", "val", "test")
 
 

@@ -33,15 +33,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _list(args: argparse.Namespace) -> int:
-    from heronav.layouts.registry import layout_names, load_layout, split_of
+    from heronav.layouts.registry import catalog, layout_names, split_of
 
+    cat = catalog()
     print(f"{'name':42s} {'source':8s} {'area_m2':>8s} {'objects':>7s} split")
     for name in layout_names(args.source):
         split = split_of(name)
         if args.split and split != args.split:
             continue
-        lay = load_layout(name)
-        print(f"{name:42s} {lay.source:8s} {lay.free_area_m2:8.1f} {lay.n_objects:7d} {split}")
+        c = cat[name]
+        print(f"{name:42s} {c['source']:8s} {c['area_m2']:8.1f} {c['objects']:7d} {split}")
     return 0
 
 
