@@ -19,3 +19,14 @@ def test_rgb_frames_recorder_and_figure(tmp_path):
     gif = record(env.sim, states, infos, tmp_path / "ep.gif")
     png = trajectory_figure(env.sim, states, tmp_path / "ep.png")
     assert gif.stat().st_size > 1000 and png.stat().st_size > 1000
+
+
+def test_mp4_recording_reads_back_one_frame_per_state(tmp_path):
+    import imageio.v3 as iio
+
+    env = HeroNavEnv("crowd", render_mode="rgb_array")
+    states, infos = run_episode(env, lambda env, obs: 1 + 4 * 25 + 6, seed=1)
+    mp4 = record(env.sim, states, infos, tmp_path / "ep.mp4")
+    frames = iio.imread(mp4)
+    assert frames.ndim == 4 and frames.shape[-1] == 3
+    assert frames.shape[0] >= len(states)
