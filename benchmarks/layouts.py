@@ -76,6 +76,7 @@ def main() -> None:
         lay = layouts[name]
         rng = np.random.default_rng(1)
         pairs = [sample_start_goal(lay, rng, 0.3, 2.0) for _ in range(20)]
+        geodesic_path(lay, pairs[0][0], pairs[0][1])  # load the compiled line of sight untimed
         t = time.perf_counter()
         for s, g, _ in pairs:
             geodesic_path(lay, s, g)
