@@ -16,6 +16,21 @@ from heronav.crowd._vec import det
 RVO_EPSILON = 1e-5
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _left_tangent(rx, ry, dist_sq, radius):
+    """Unit direction of the left tangent from the origin to the circle of ``radius`` at
+    ``(rx, ry)`` (``dist_sq = rx^2 + ry^2 > radius^2``): a leg of the velocity obstacle."""
+    leg = math.sqrt(dist_sq - radius * radius)
+    return (rx * leg - ry * radius) / dist_sq, (rx * radius + ry * leg) / dist_sq
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _right_tangent(rx, ry, dist_sq, radius):
+    """Unit direction of the right tangent (see :func:`_left_tangent`)."""
+    leg = math.sqrt(dist_sq - radius * radius)
+    return (rx * leg + ry * radius) / dist_sq, (-rx * radius + ry * leg) / dist_sq
+
+
 @njit(cache=True, error_model="numpy")
 def _cutoff_circle_line(vx, vy, cx, cy, r_scaled, n, qx, qy, dx, dy):
     """Write line ``n`` projecting ``v`` on the cut-off circle of centre ``c`` and radius
@@ -107,33 +122,23 @@ def obstacle_lines(px, py, vx, vy, radius, tau_o, neigh, n_neigh, obs_f, obs_i, 
             if obs_i[o1, 2] == 0:
                 continue
             o2 = o1
-            leg = math.sqrt(dist_sq1 - rsq)
-            llx = (r1x * leg - r1y * radius) / dist_sq1
-            lly = (r1x * radius + r1y * leg) / dist_sq1
-            rlx = (r1x * leg + r1y * radius) / dist_sq1
-            rly = (-r1x * radius + r1y * leg) / dist_sq1
+            llx, lly = _left_tangent(r1x, r1y, dist_sq1, radius)
+            rlx, rly = _right_tangent(r1x, r1y, dist_sq1, radius)
         elif s > 1.0 and dist_sq_line <= rsq:
             # seen obliquely from the right: collapses to the vertex o2
             if obs_i[o2, 2] == 0:
                 continue
             o1 = o2
-            leg = math.sqrt(dist_sq2 - rsq)
-            llx = (r2x * leg - r2y * radius) / dist_sq2
-            lly = (r2x * radius + r2y * leg) / dist_sq2
-            rlx = (r2x * leg + r2y * radius) / dist_sq2
-            rly = (-r2x * radius + r2y * leg) / dist_sq2
+            llx, lly = _left_tangent(r2x, r2y, dist_sq2, radius)
+            rlx, rly = _right_tangent(r2x, r2y, dist_sq2, radius)
         else:
             if obs_i[o1, 2] != 0:
-                leg = math.sqrt(dist_sq1 - rsq)
-                llx = (r1x * leg - r1y * radius) / dist_sq1
-                lly = (r1x * radius + r1y * leg) / dist_sq1
+                llx, lly = _left_tangent(r1x, r1y, dist_sq1, radius)
             else:
                 llx = -obs_f[o1, 2]
                 lly = -obs_f[o1, 3]
             if obs_i[o2, 2] != 0:
-                leg = math.sqrt(dist_sq2 - rsq)
-                rlx = (r2x * leg + r2y * radius) / dist_sq2
-                rly = (-r2x * radius + r2y * leg) / dist_sq2
+                rlx, rly = _right_tangent(r2x, r2y, dist_sq2, radius)
             else:
                 rlx = obs_f[o1, 2]
                 rly = obs_f[o1, 3]
@@ -245,13 +250,12 @@ def agent_line(px, py, vx, vy, r, ox, oy, ovx, ovy, orad, tau, dt, alpha):
             uy = (cr * inv_tau - w_len) * uwy
         else:
             # project on a leg
-            leg = math.sqrt(dist_sq - cr_sq)
             if det(rpx, rpy, wx, wy) > 0.0:
-                ldx = (rpx * leg - rpy * cr) / dist_sq
-                ldy = (rpx * cr + rpy * leg) / dist_sq
+                ldx, ldy = _left_tangent(rpx, rpy, dist_sq, cr)
             else:
-                ldx = -(rpx * leg + rpy * cr) / dist_sq
-                ldy = -(-rpx * cr + rpy * leg) / dist_sq
+                ldx, ldy = _right_tangent(rpx, rpy, dist_sq, cr)
+                ldx = -ldx
+                ldy = -ldy
             dot2 = rvx * ldx + rvy * ldy
             ux = dot2 * ldx - rvx
             uy = dot2 * ldy - rvy

@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 
 from heronav.crowd._vec import dist_sq_point_segment_inv, left_of
-from heronav.crowd.contact import guard_env
+from heronav.crowd.contact import guard_contacts
 from heronav.crowd.halfplanes import agent_line, obstacle_lines
 from heronav.crowd.linear_program import lp2, lp3
 
@@ -439,23 +439,22 @@ def advance(
                 scratch,
                 new_vel,
             )
-            if settings[2]:
-                guard_env(
-                    e,
-                    pos,
-                    new_vel,
-                    agent_f,
-                    flags,
-                    params_f,
-                    env_layout[e],
-                    obs_f,
-                    obs_i,
-                    grid_f,
-                    grid_i,
-                    cell_ptr,
-                    cell_items,
-                    6,
-                )
+        if settings[2]:
+            guard_contacts(
+                pos,
+                new_vel,
+                agent_f,
+                flags,
+                params_f,
+                env_layout,
+                obs_f,
+                obs_i,
+                grid_f,
+                grid_i,
+                cell_ptr,
+                cell_items,
+                6,
+            )
         for e in range(pos.shape[0]):
             for i in range(pos.shape[1]):
                 vel[e, i, 0] = new_vel[e, i, 0]
