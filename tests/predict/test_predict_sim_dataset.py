@@ -134,7 +134,7 @@ def test_sim_model_beats_constant_velocity_on_fresh_sim_data():
 
 
 def test_cli_eval_sim_and_cross_step(monkeypatch, tmp_path, capsys):
-    from heronav.predict import cli
+    from heronav import cli
 
     monkeypatch.setenv("HERONAV_CACHE", str(tmp_path))
     argv = ["predict", "eval", "--dataset", "sim", "--test-scene", "crowd", "--json"]

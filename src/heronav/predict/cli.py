@@ -201,18 +201,3 @@ def _eval(args: argparse.Namespace) -> int:
         f"{avg['ade_ml']:5.2f} / {avg['fde_ml']:4.2f}  {avg['ade_cv']:5.2f} / {avg['fde_cv']:4.2f}"
     )
     return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Standalone entry: ``python -m heronav.predict.cli predict train ...`` (same arguments)."""
-    parser = argparse.ArgumentParser(prog="heronav")
-    register(parser.add_subparsers(dest="command", metavar="COMMAND"))
-    args = parser.parse_args(argv)
-    if not hasattr(args, "func"):
-        parser.print_help()
-        return 0
-    return int(args.func(args) or 0)
-
-
-if __name__ == "__main__":
-    sys.exit(main())
