@@ -1,8 +1,20 @@
 """Geodesic distances and paths on the occupancy grid inflated by the body radius (DESIGN.md,
 "HERO-Sim": ORCA alone cannot route around furniture, so pedestrians follow geodesic waypoints).
+
+The search is Dijkstra's algorithm on the 8-connected grid with the step costs, neighbour order
+and tie-breaking of scikit-image's ``MCP_Geometric`` (``skimage/graph/_mcp.pyx`` and the binary
+heap of ``skimage/graph/heap.pyx``), compiled with numba and run on a workspace reused between
+queries, so it returns the same distances and the same cell paths as ``MCP_Geometric`` while
+skipping its per-query set-up (issue #4: constructing the MCP and clearing its grid-sized
+arrays took most of a query). :func:`use_skimage_search` switches back to ``MCP_Geometric``
+itself (tests and benchmarks compare the two).
 """
 
 from __future__ import annotations
+
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import numpy as np
 from numba import njit
@@ -51,11 +63,317 @@ def components(layout: Layout, radius_m: float = BODY_RADIUS_M) -> np.ndarray:
 
 
 def _mcp(layout: Layout, radius_m: float) -> MCP_Geometric:
-    # A fresh MCP per query: a reused one keeps traceback state between searches.
+    """A fresh scikit-image ``MCP_Geometric`` over the inflated grid (the reference search)."""
     key = ("costs", round(float(radius_m), 6))
     if key not in layout._cache:
         layout._cache[key] = np.where(traversable(layout, radius_m), 1.0, np.inf)
     return MCP_Geometric(layout._cache[key], fully_connected=True)
+
+
+# ---------------------------------------------------------------- compiled grid search
+
+_OFFSETS = np.array(
+    [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)], dtype=np.int64
+)
+"""Neighbour order of ``skimage.graph._mcp.make_offsets(2, fully_connected=True)`` (C order over
+the 3 x 3 block): the order in which a popped cell relaxes its neighbours."""
+_LENGTHS = np.sqrt(np.sum(_OFFSETS.astype(np.float64) ** 2, axis=1))
+"""Step lengths in cells, computed as ``MCP.offset_lengths`` (unit sampling)."""
+
+_USE_SKIMAGE = False
+_MIN_SLOTS = 128
+"""Initial queue capacity (skimage's ``FastUpdateBinaryHeap(initial_capacity=128)``)."""
+
+
+@contextmanager
+def use_skimage_search() -> Iterator[None]:
+    """Within the block, search with scikit-image's ``MCP_Geometric`` (a fresh one per query,
+    the implementation before the compiled search) instead of the compiled replica.
+
+    For comparisons only: both give the same paths and distances
+    (``tests/layouts/test_routing_search.py``).
+    """
+    global _USE_SKIMAGE
+    old, _USE_SKIMAGE = _USE_SKIMAGE, True
+    try:
+        yield
+    finally:
+        _USE_SKIMAGE = old
+
+
+@njit(cache=True)
+def _sift_up(tree, i):
+    """Recompute the minima above leaf ``i`` of a min tournament tree (up to the first
+    unchanged one: the nodes above it are then unchanged too)."""
+    while i > 1:
+        i >>= 1
+        a = tree[2 * i]
+        b = tree[2 * i + 1]
+        m = a if a < b else b
+        if tree[i] == m:
+            return
+        tree[i] = m
+
+
+@njit(cache=True)
+def _grow(tree, cap):
+    """Double the leaves of the tournament tree (slots keep their positions); new capacity."""
+    for j in range(cap):
+        tree[2 * cap + j] = tree[cap + j]
+        tree[3 * cap + j] = np.inf
+    for i in range(2 * cap - 1, 0, -1):
+        a = tree[2 * i]
+        b = tree[2 * i + 1]
+        tree[i] = a if a < b else b
+    return 2 * cap
+
+
+@njit(cache=True)
+def _dijkstra(blocked, off, length, start, end, cum, back, xref, tree, refs, touched, settled):
+    """Dijkstra from ``start`` on a padded flat grid; stops once ``end`` is settled (``-1``: never).
+
+    The order of operations is that of ``MCP.find_costs`` for ``MCP_Geometric`` (skimage
+    ``_mcp.pyx``): pop the cheapest cell and record its cost, stop if it is the end, else relax
+    the neighbours in ``off`` order, skipping settled and blocked cells, pushed or lowered only
+    when strictly cheaper. Every traversable cell costs 1 (``_mcp``'s cost array), so the step
+    cost ``length * 0.5 * (1.0 + 1.0)`` of ``MCP_Geometric._travel_cost`` is ``length`` exactly
+    (scaling by 0.5 and by 2 is exact in floating point). The queue reproduces the tie-breaking of
+    skimage's ``FastUpdateBinaryHeap``: an entry takes the next free slot when pushed, a lowered
+    entry keeps its slot, the popped entry's slot is filled by the last one, and a pop returns
+    the cheapest entry with the lowest slot. Here that is a min tournament tree over the slots,
+    descended to the left on ties.
+
+    Parameters
+    ----------
+    blocked : (P,) uint8
+        Nonzero on the cells that cannot be entered: the blocked cells of the grid and a padding
+        of one cell around it (``MCP`` skips out-of-grid and infinite-cost neighbours alike, so
+        no bounds checks are needed). The start itself must be traversable.
+    off, length : (8,) int64, (8,) float64
+        Flat neighbour offsets and their lengths, in ``_OFFSETS`` order.
+    start, end : int
+        Flat padded indices.
+    cum, back, xref : (>= P,) float64, int8, int32
+        Workspace, all ``inf``, ``-2`` and ``-1`` on entry: settled cost, index of the offset
+        that reached the cell (``-1`` at the start), slot of a queued cell.
+    tree, refs : (2 C,) float64 all ``inf``, (C,) int32
+        The queue: room for a tournament tree over ``C >= P`` slots (a power of two) and the
+        queued cells. The tree starts with ``_MIN_SLOTS`` slots and doubles when full (as
+        skimage's heap adds levels), so its height follows the front, not the grid.
+    touched : (>= P,) int64
+        Receives every cell reached.
+    settled : (>= P,) uint8
+        Workspace, all 0 on entry; 1 on the settled cells.
+
+    Returns
+    -------
+    int
+        Number of cells written to ``touched``. ``cum``, ``back`` and ``settled`` hold the
+        search (reset them on those cells with :func:`_clear`); ``xref`` and ``tree`` are clean
+        again.
+    """
+    cap = _MIN_SLOTS
+    inf = np.inf
+    count = 0
+    back[start] = -1
+    tree[cap] = 0.0
+    refs[0] = start
+    xref[start] = 0
+    _sift_up(tree, cap)
+    count = 1
+    touched[0] = start
+    n_touched = 1
+    while count > 0:
+        i = 1
+        while i < cap:  # to the left on ties, without a branch
+            i <<= 1
+            i += tree[i] > tree[i + 1]
+        slot = i - cap
+        cumcost = tree[i]
+        index = refs[slot]
+        last = count - 1
+        xref[refs[last]] = slot
+        xref[index] = -1
+        tree[i] = tree[cap + last]
+        refs[slot] = refs[last]
+        tree[cap + last] = inf
+        count -= 1
+        _sift_up(tree, i)
+        _sift_up(tree, cap + last)
+        cum[index] = cumcost
+        settled[index] = 1
+        if index == end:
+            break
+        for k in range(8):
+            nb = index + off[k]
+            if blocked[nb] or settled[nb]:
+                continue
+            new_cum = cumcost + length[k]
+            s = xref[nb]
+            if s != -1:
+                if tree[cap + s] > new_cum:
+                    tree[cap + s] = new_cum
+                    _sift_up(tree, cap + s)
+                    back[nb] = k
+            else:
+                if count == cap:
+                    cap = _grow(tree, cap)
+                tree[cap + count] = new_cum
+                refs[count] = nb
+                xref[nb] = count
+                _sift_up(tree, cap + count)
+                count += 1
+                back[nb] = k
+                touched[n_touched] = nb
+                n_touched += 1
+    for s in range(count):  # empty the queue for the next search
+        xref[refs[s]] = -1
+        tree[cap + s] = inf
+        _sift_up(tree, cap + s)
+    return n_touched
+
+
+@njit(cache=True)
+def _clear(cum, back, touched, n_touched, settled):
+    """Reset the workspace cells a search reached."""
+    for j in range(n_touched):
+        t = touched[j]
+        cum[t] = np.inf
+        back[t] = -2
+        settled[t] = 0
+
+
+@njit(cache=True)
+def _trace(back, off, width, end):
+    """``(K, 2)`` float64 ``(row, col)`` cells from the start to ``end`` (unpadded), as
+    ``MCP.traceback``; ``(0, 2)`` when the search did not reach ``end``."""
+    if back[end] == -2:
+        return np.empty((0, 2))
+    n = 1
+    i = end
+    while back[i] != -1:
+        i -= off[back[i]]
+        n += 1
+    out = np.empty((n, 2))
+    i = end
+    for j in range(n - 1, -1, -1):
+        out[j, 0] = i // width - 1
+        out[j, 1] = i % width - 1
+        if j:
+            i -= off[back[i]]
+    return out
+
+
+@njit(cache=True)
+def _field(cum, h, w, scale):
+    """``(h, w)`` settled costs of the padded flat workspace times ``scale``."""
+    out = np.empty((h, w))
+    wp = w + 2
+    for r in range(h):
+        for c in range(w):
+            out[r, c] = cum[(r + 1) * wp + c + 1] * scale
+    return out
+
+
+class _Workspace(threading.local):
+    """Per-thread search arrays, grown to the largest grid searched so far."""
+
+    def __init__(self) -> None:
+        self.size = 0
+        self._grow(1)
+
+    def _grow(self, size: int) -> None:
+        cap = max(1 << max(int(size - 1).bit_length(), 1), _MIN_SLOTS)
+        self.size = size
+        self.cum = np.full(size, np.inf)
+        self.back = np.full(size, -2, dtype=np.int8)
+        self.xref = np.full(size, -1, dtype=np.int32)
+        self.settled = np.zeros(size, dtype=np.uint8)
+        self.touched = np.empty(size, dtype=np.int64)
+        self.tree = np.full(2 * cap, np.inf)
+        self.refs = np.empty(cap, dtype=np.int32)
+
+    def fit(self, size: int) -> _Workspace:
+        if size > self.size:
+            self._grow(size)
+        return self
+
+
+_WORK = _Workspace()
+
+
+class _Grid:
+    """The inflated grid of one ``(layout, radius)`` as the search reads it (read-only; the
+    search state lives in the per-thread workspace).
+
+    Attributes
+    ----------
+    closed : (P,) uint8
+        1 on blocked cells and on a one-cell padding around the grid, flat, C order.
+    off : (8,) int64
+        Flat neighbour offsets in ``_OFFSETS`` order.
+    blocked : (H, W) bool
+        Blocked cells (line of sight).
+    """
+
+    def __init__(self, layout: Layout, radius_m: float) -> None:
+        free = traversable(layout, radius_m)
+        self.h, self.w = free.shape
+        self.wp = self.w + 2
+        pad = np.ones((self.h + 2, self.wp), dtype=np.uint8)
+        pad[1:-1, 1:-1] = ~free
+        self.closed = pad.ravel()
+        self.off = _OFFSETS[:, 0] * self.wp + _OFFSETS[:, 1]
+        self.blocked = np.ascontiguousarray(~free)
+        for a in (self.closed, self.off, self.blocked):
+            a.setflags(write=False)
+
+    def flat(self, rc: np.ndarray) -> int:
+        return int((rc[0] + 1) * self.wp + rc[1] + 1)
+
+    def search(self, start_rc: np.ndarray, end_rc: np.ndarray | None) -> tuple[_Workspace, int]:
+        ws = _WORK.fit(self.closed.shape[0])
+        end = -1 if end_rc is None else self.flat(end_rc)
+        n = _dijkstra(
+            self.closed,
+            self.off,
+            _LENGTHS,
+            self.flat(start_rc),
+            end,
+            ws.cum,
+            ws.back,
+            ws.xref,
+            ws.tree,
+            ws.refs,
+            ws.touched,
+            ws.settled,
+        )
+        return ws, n
+
+
+def _grid(layout: Layout, radius_m: float) -> _Grid:
+    key = ("search_grid", round(float(radius_m), 6))
+    if key not in layout._cache:
+        layout._cache[key] = _Grid(layout, radius_m)
+    return layout._cache[key]
+
+
+def _path_cells(layout: Layout, s: np.ndarray, g: np.ndarray, radius_m: float) -> np.ndarray:
+    """``(K, 2)`` float64 cells of the least-cost path from cell ``s`` to cell ``g``
+    (connected), as ``MCP_Geometric.find_costs([s], [g])`` then ``traceback(g)``."""
+    if _USE_SKIMAGE:
+        mcp = _mcp(layout, radius_m)
+        mcp.find_costs([tuple(s)], [tuple(g)])
+        return np.asarray(mcp.traceback(tuple(g)), dtype=np.float64)
+    grid = _grid(layout, radius_m)
+    ws, n = grid.search(s, g)
+    try:
+        cells = _trace(ws.back, grid.off, grid.wp, grid.flat(g))
+    finally:
+        _clear(ws.cum, ws.back, ws.touched, n, ws.settled)
+    if not len(cells):
+        raise UnreachableError(f"{layout.name}: cell {tuple(g)} is not reachable from {tuple(s)}")
+    return cells
 
 
 def snap_to_free(layout: Layout, xy: np.ndarray, radius_m: float = BODY_RADIUS_M) -> np.ndarray:
@@ -91,9 +409,16 @@ def geodesic_distance_field(
         ``(H, W)`` float64, ``inf`` where unreachable.
     """
     s = snap_to_free(layout, start_xy, radius_m)
-    mcp = _mcp(layout, radius_m)
-    costs, _ = mcp.find_costs([tuple(s)])
-    return np.asarray(costs) * layout.resolution_m
+    if _USE_SKIMAGE:
+        mcp = _mcp(layout, radius_m)
+        costs, _ = mcp.find_costs([tuple(s)])
+        return np.asarray(costs) * layout.resolution_m
+    grid = _grid(layout, radius_m)
+    ws, n = grid.search(s, None)
+    try:
+        return _field(ws.cum, grid.h, grid.w, layout.resolution_m)
+    finally:
+        _clear(ws.cum, ws.back, ws.touched, n, ws.settled)
 
 
 @njit(cache=True)
@@ -161,11 +486,8 @@ def geodesic_path(
             f"{layout.name}: goal {tuple(np.round(goal_xy, 3))} is not reachable from "
             f"{tuple(np.round(start_xy, 3))} with radius {radius_m} m"
         )
-    mcp = _mcp(layout, radius_m)
-    mcp.find_costs([tuple(s)], [tuple(g)])
-    cells = np.asarray(mcp.traceback(tuple(g)), dtype=np.float64)
-    blocked = ~traversable(layout, radius_m)
-    keep = _smooth(np.ascontiguousarray(blocked), cells, LOS_STEP_CELLS)
+    cells = _path_cells(layout, s, g, radius_m)
+    keep = _smooth(_grid(layout, radius_m).blocked, cells, LOS_STEP_CELLS)
     pts = cell_centres(cells[keep], layout.origin_m, layout.resolution_m)
     pts[0] = start_xy
     if len(pts) == 1:

@@ -1,0 +1,110 @@
+"""The compiled grid search gives exactly what scikit-image's ``MCP_Geometric`` gave (issue #4).
+
+``heronav.layouts.routing`` replaced a fresh ``MCP_Geometric`` per query by a compiled replica
+on a reused workspace; routes feed every pedestrian, so any difference would change episodes.
+Each layout is queried with random free start/goal pairs and with arbitrary points (snapping,
+unreachable goals) and compared with the reference search (``use_skimage_search``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from heronav.layouts import (
+    UnreachableError,
+    geodesic_distance_field,
+    geodesic_path,
+    load_layout,
+    routing,
+    sample_free_points,
+)
+
+LAYOUTS = [
+    "procthor/houses_20/house_3",
+    "procthor/house_100",
+    "procthor/hallway/house_0",
+    "procthor/klbr/house_8",
+    "r2v/0513fae730eaf65b98f9580d024d",
+]
+
+
+def _path_or_error(lay, s, g, radius_m):
+    try:
+        return geodesic_path(lay, s, g, radius_m)
+    except UnreachableError as e:
+        return str(e)
+
+
+def _pairs(lay, rng, n_free, n_any, radius_m):
+    free = sample_free_points(lay, rng, 2 * n_free, radius_m).reshape(n_free, 2, 2)
+    h, w = lay.semantic.shape
+    size = np.array([w, h]) * lay.resolution_m
+    anywhere = lay.origin_m + rng.random((n_any, 2, 2)) * size
+    return np.concatenate([free, anywhere])
+
+
+@pytest.mark.parametrize("name", LAYOUTS)
+def test_paths_equal_skimage_mcp(name):
+    lay = load_layout(name)
+    rng = np.random.default_rng(4)
+    for radius_m in (routing.BODY_RADIUS_M, 0.4):
+        n_path = 0
+        for s, g in _pairs(lay, rng, 120, 40, radius_m):
+            try:
+                with routing.use_skimage_search():
+                    ref = _path_or_error(lay, s, g, radius_m)
+            except UnreachableError:  # start or goal too far from free space
+                with pytest.raises(UnreachableError, match="free space"):
+                    geodesic_path(lay, s, g, radius_m)
+                continue
+            out = _path_or_error(lay, s, g, radius_m)
+            if isinstance(ref, str):
+                assert out == ref
+            else:
+                np.testing.assert_array_equal(out, ref)
+                n_path += 1
+        assert n_path >= 50  # most pairs are connected
+
+
+@pytest.mark.parametrize("name", LAYOUTS)
+def test_path_cells_equal_mcp_traceback(name):
+    lay = load_layout(name)
+    rng = np.random.default_rng(5)
+    lab = routing.components(lay)
+    pts = sample_free_points(lay, rng, 120, routing.BODY_RADIUS_M)
+    for s_xy, g_xy in pts.reshape(-1, 2, 2):
+        s, g = routing.snap_to_free(lay, s_xy), routing.snap_to_free(lay, g_xy)
+        if lab[s[0], s[1]] != lab[g[0], g[1]]:
+            with pytest.raises(UnreachableError):
+                routing._path_cells(lay, s, g, routing.BODY_RADIUS_M)
+            continue
+        mcp = routing._mcp(lay, routing.BODY_RADIUS_M)
+        mcp.find_costs([tuple(s)], [tuple(g)])
+        ref = np.asarray(mcp.traceback(tuple(g)), dtype=np.float64)
+        np.testing.assert_array_equal(routing._path_cells(lay, s, g, routing.BODY_RADIUS_M), ref)
+
+
+@pytest.mark.parametrize("name", LAYOUTS)
+def test_distance_fields_equal_skimage_mcp(name):
+    lay = load_layout(name)
+    rng = np.random.default_rng(6)
+    for p in sample_free_points(lay, rng, 6, routing.BODY_RADIUS_M):
+        with routing.use_skimage_search():
+            ref = geodesic_distance_field(lay, p)
+        np.testing.assert_array_equal(geodesic_distance_field(lay, p), ref)
+
+
+def test_workspace_is_clean_between_layouts_of_different_sizes():
+    big, small = load_layout(LAYOUTS[2]), load_layout(LAYOUTS[1])
+    rng = np.random.default_rng(7)
+    a = sample_free_points(small, rng, 2, routing.BODY_RADIUS_M)
+    b = sample_free_points(big, rng, 2, routing.BODY_RADIUS_M)
+    first = geodesic_path(small, a[0], a[1])
+    geodesic_distance_field(big, b[0])
+    geodesic_path(big, b[0], b[1])
+    np.testing.assert_array_equal(geodesic_path(small, a[0], a[1]), first)
+    ws = routing._WORK
+    assert np.isinf(ws.cum).all() and (ws.back == -2).all() and (ws.xref == -1).all()
+    assert not ws.settled.any()
+    assert np.isinf(ws.tree[1:]).all()
