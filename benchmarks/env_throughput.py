@@ -9,12 +9,19 @@ Two figures per cell: steps/s with the resets included, and in brackets steps/s 
 alone (the time spent in episode resets subtracted; in layouts a reset routes every pedestrian
 by geodesic paths, milliseconds each, and random actions end episodes after a few steps).
 
+Below each row: milliseconds of thread CPU time per episode reset (median over the runs). A
+setting that cannot be reset (``procthor/house_100`` has no room for 20 pedestrians with the
+spawn separation) prints the reason instead of a row. ``--compare-skimage`` runs every
+``crowd+env`` cell twice, first with the routing search of scikit-image's ``MCP_Geometric``
+(``heronav.layouts.routing.use_skimage_search``: the search before the compiled replica; same
+routes) and then the compiled search, and prints the ratios.
+
 Reference: CrowdNav's env (``crowd_sim.py``, Python-RVO2 humans) manages about 2,100 steps/s at
 10 humans on one core (``notes/orca.md``, section 7.2); it cannot be run here, so the figure is a
 constant.
 
-Run: ``python benchmarks/env_throughput.py [--seconds 1] [--reps 3]`` (one core:
-``taskset -c 0``).
+Run: ``python benchmarks/env_throughput.py [--seconds 1] [--reps 3] [--humans 5 10 20]
+[--settings crowd crowd+env] [--compare-skimage]`` (one core: ``taskset -c 0``).
 """
 
 from __future__ import annotations
@@ -26,6 +33,7 @@ import time
 import numpy as np
 
 from heronav.envs import HeroNavEnv, HeroNavVectorEnv
+from heronav.layouts.routing import use_skimage_search
 from heronav.sim import EnvConfig, crowd_preset
 
 CROWDNAV_10 = 2100.0
@@ -42,7 +50,7 @@ class _ResetClock:
     """Accumulates the thread CPU time spent in a wrapped callable."""
 
     def __init__(self, fn):
-        self.fn, self.total = fn, 0.0
+        self.fn, self.total, self.calls = fn, 0.0, 0
 
     def __call__(self, *args, **kwargs):
         t0 = time.thread_time()
@@ -50,9 +58,14 @@ class _ResetClock:
             return self.fn(*args, **kwargs)
         finally:
             self.total += time.thread_time() - t0
+            self.calls += 1
+
+    @property
+    def ms(self) -> float:
+        return 1e3 * self.total / max(self.calls, 1)
 
 
-def single(cfg: EnvConfig, seconds: float) -> tuple[float, float]:
+def single(cfg: EnvConfig, seconds: float) -> tuple[float, float, float]:
     env = HeroNavEnv(cfg)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
@@ -68,10 +81,10 @@ def single(cfg: EnvConfig, seconds: float) -> tuple[float, float]:
         if t or tr:
             reset()
     dt = time.thread_time() - t0
-    return steps / dt, steps / max(dt - reset.total, 1e-9)
+    return steps / dt, steps / max(dt - reset.total, 1e-9), reset.ms
 
 
-def batched(cfg: EnvConfig, n_env: int, seconds: float) -> tuple[float, float]:
+def batched(cfg: EnvConfig, n_env: int, seconds: float) -> tuple[float, float, float]:
     venv = HeroNavVectorEnv(n_env, cfg)
     venv.reset(seed=0)
     rng = np.random.default_rng(0)
@@ -84,12 +97,27 @@ def batched(cfg: EnvConfig, n_env: int, seconds: float) -> tuple[float, float]:
         venv.step(rng.integers(0, 126, n_env))
         calls += 1
     dt = time.thread_time() - t0
-    return calls * n_env / dt, calls * n_env / max(dt - reset.total, 1e-9)
+    return calls * n_env / dt, calls * n_env / max(dt - reset.total, 1e-9), reset.ms
 
 
-def _median(reps: int, fn, *args) -> tuple[float, float]:
+def _median(reps: int, fn, *args) -> tuple[float, ...]:
     runs = [fn(*args) for _ in range(reps)]
-    return statistics.median(r[0] for r in runs), statistics.median(r[1] for r in runs)
+    return tuple(statistics.median(r[k] for r in runs) for k in range(3))
+
+
+def _cells(cfg: EnvConfig, reps: int, seconds: float) -> list[tuple[float, ...]]:
+    return [
+        _median(reps, single, cfg, seconds),
+        _median(reps, batched, cfg, 16, seconds),
+        _median(reps, batched, cfg, 64, seconds),
+    ]
+
+
+def _print(label: str, n: int, cells: list[tuple[float, ...]]) -> None:
+    row = " ".join(f"{a:8.0f} ({b:7.0f})" for a, b, _ in cells)
+    print(f"{label:10} {n:6d} {row}")
+    ms = " ".join(f"{c:15.2f} ms" for _, _, c in cells)
+    print(f"{'':10} {'':6} {ms}  per reset", flush=True)
 
 
 def main() -> None:
@@ -97,21 +125,39 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=1.0, help="CPU seconds per run")
     ap.add_argument("--reps", type=int, default=3, help="runs per cell (median reported)")
     ap.add_argument("--humans", type=int, nargs="+", default=[5, 10, 20])
+    ap.add_argument(
+        "--settings", nargs="+", choices=("crowd", "crowd+env"), default=["crowd", "crowd+env"]
+    )
+    ap.add_argument(
+        "--compare-skimage",
+        action="store_true",
+        help="crowd+env: also run with scikit-image's MCP search (before) and print ratios",
+    )
     args = ap.parse_args()
     print(f"env steps/s (thread CPU time, median of {args.reps}); in brackets: resets excluded")
     print(f"{'setting':10} {'humans':>6} {'single':>18} {'E=16':>18} {'E=64':>18}")
-    for kind in ("crowd", "crowd+env"):
+    for kind in args.settings:
         for n in args.humans:
             cfg = _cfg(kind, n)
-            cells = [
-                _median(args.reps, single, cfg, args.seconds),
-                _median(args.reps, batched, cfg, 16, args.seconds),
-                _median(args.reps, batched, cfg, 64, args.seconds),
-            ]
-            row = " ".join(f"{a:8.0f} ({b:7.0f})" for a, b in cells)
-            print(f"{kind:10} {n:6d} {row}", flush=True)
+            before = None
+            try:
+                if kind == "crowd+env" and args.compare_skimage:
+                    with use_skimage_search():
+                        before = _cells(cfg, args.reps, args.seconds)
+                    _print("skimage", n, before)
+                cells = _cells(cfg, args.reps, args.seconds)
+            except ValueError as e:  # e.g. house_100 has no room for 20 spawn-separated bodies
+                print(f"{kind:10} {n:6d} cannot reset: {e}", flush=True)
+                continue
+            _print(kind, n, cells)
+            if before is not None:
+                ratio = " ".join(
+                    f"{a / a0:7.2f}x ({b / b0:6.2f}x)"
+                    for (a, b, _), (a0, b0, _) in zip(cells, before, strict=True)
+                )
+                print(f"{'':10} {'':6} {ratio}  compiled / skimage")
             if n == 10 and kind == "crowd":
-                ratio = " ".join(f"{a / CROWDNAV_10:17.1f}x" for a, _ in cells)
+                ratio = " ".join(f"{a / CROWDNAV_10:17.1f}x" for a, _, _ in cells)
                 print(f"{'':10} {'':6} {ratio}  vs CrowdNav's {CROWDNAV_10:,.0f} steps/s")
 
 
