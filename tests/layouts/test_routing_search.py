@@ -107,4 +107,4 @@ def test_workspace_is_clean_between_layouts_of_different_sizes():
     ws = routing._WORK
     assert np.isinf(ws.cum).all() and (ws.back == -2).all() and (ws.xref == -1).all()
     assert not ws.settled.any()
-    assert np.isinf(ws.tree[1:]).all()
+    assert np.isinf(ws.leaf).all() and np.isinf(ws.bmin).all()

@@ -81,8 +81,8 @@ _LENGTHS = np.sqrt(np.sum(_OFFSETS.astype(np.float64) ** 2, axis=1))
 """Step lengths in cells, computed as ``MCP.offset_lengths`` (unit sampling)."""
 
 _USE_SKIMAGE = False
-_MIN_SLOTS = 128
-"""Initial queue capacity (skimage's ``FastUpdateBinaryHeap(initial_capacity=128)``)."""
+_BLOCK = 16
+"""Queue slots per block (each block keeps the minimum of its slots)."""
 
 
 @contextmanager
@@ -102,34 +102,9 @@ def use_skimage_search() -> Iterator[None]:
 
 
 @njit(cache=True)
-def _sift_up(tree, i):
-    """Recompute the minima above leaf ``i`` of a min tournament tree (up to the first
-    unchanged one: the nodes above it are then unchanged too)."""
-    while i > 1:
-        i >>= 1
-        a = tree[2 * i]
-        b = tree[2 * i + 1]
-        m = a if a < b else b
-        if tree[i] == m:
-            return
-        tree[i] = m
-
-
-@njit(cache=True)
-def _grow(tree, cap):
-    """Double the leaves of the tournament tree (slots keep their positions); new capacity."""
-    for j in range(cap):
-        tree[2 * cap + j] = tree[cap + j]
-        tree[3 * cap + j] = np.inf
-    for i in range(2 * cap - 1, 0, -1):
-        a = tree[2 * i]
-        b = tree[2 * i + 1]
-        tree[i] = a if a < b else b
-    return 2 * cap
-
-
-@njit(cache=True)
-def _dijkstra(blocked, off, length, start, end, cum, back, xref, tree, refs, touched, settled):
+def _dijkstra(
+    blocked, off, length, start, end, cum, back, xref, leaf, bmin, refs, touched, settled
+):
     """Dijkstra from ``start`` on a padded flat grid; stops once ``end`` is settled (``-1``: never).
 
     The order of operations is that of ``MCP.find_costs`` for ``MCP_Geometric`` (skimage
@@ -137,11 +112,15 @@ def _dijkstra(blocked, off, length, start, end, cum, back, xref, tree, refs, tou
     the neighbours in ``off`` order, skipping settled and blocked cells, pushed or lowered only
     when strictly cheaper. Every traversable cell costs 1 (``_mcp``'s cost array), so the step
     cost ``length * 0.5 * (1.0 + 1.0)`` of ``MCP_Geometric._travel_cost`` is ``length`` exactly
-    (scaling by 0.5 and by 2 is exact in floating point). The queue reproduces the tie-breaking of
-    skimage's ``FastUpdateBinaryHeap``: an entry takes the next free slot when pushed, a lowered
-    entry keeps its slot, the popped entry's slot is filled by the last one, and a pop returns
-    the cheapest entry with the lowest slot. Here that is a min tournament tree over the slots,
-    descended to the left on ties.
+    (scaling by 0.5 and by 2 is exact in floating point).
+
+    The queue has the slot semantics of skimage's ``FastUpdateBinaryHeap`` (``heap.pyx``), which
+    decide the ties: an entry takes the next free slot when pushed, a lowered entry keeps its
+    slot, the popped entry's slot is filled by the last one, and a pop returns the cheapest entry
+    with the lowest slot (its tree is descended to the left on equal values). Here the slots are
+    grouped in blocks of ``_BLOCK`` with each block's minimum: a pop takes the first block
+    holding the smallest minimum and the first slot in it holding that value, then recomputes
+    the minima of the two blocks it changed; a push or a lowering only lowers a block minimum.
 
     Parameters
     ----------
@@ -156,10 +135,9 @@ def _dijkstra(blocked, off, length, start, end, cum, back, xref, tree, refs, tou
     cum, back, xref : (>= P,) float64, int8, int32
         Workspace, all ``inf``, ``-2`` and ``-1`` on entry: settled cost, index of the offset
         that reached the cell (``-1`` at the start), slot of a queued cell.
-    tree, refs : (2 C,) float64 all ``inf``, (C,) int32
-        The queue: room for a tournament tree over ``C >= P`` slots (a power of two) and the
-        queued cells. The tree starts with ``_MIN_SLOTS`` slots and doubles when full (as
-        skimage's heap adds levels), so its height follows the front, not the grid.
+    leaf, bmin, refs : (>= P,) float64, (>= P / _BLOCK,) float64, (>= P,) int32
+        The queue, ``inf``, ``inf`` and anything on entry: the value in each slot, each block's
+        minimum, the cell in each slot.
     touched : (>= P,) int64
         Receives every cell reached.
     settled : (>= P,) uint8
@@ -169,37 +147,51 @@ def _dijkstra(blocked, off, length, start, end, cum, back, xref, tree, refs, tou
     -------
     int
         Number of cells written to ``touched``. ``cum``, ``back`` and ``settled`` hold the
-        search (reset them on those cells with :func:`_clear`); ``xref`` and ``tree`` are clean
-        again.
+        search (reset them on those cells with :func:`_clear`); ``xref``, ``leaf`` and ``bmin``
+        are clean again.
     """
-    cap = _MIN_SLOTS
     inf = np.inf
-    count = 0
     back[start] = -1
-    tree[cap] = 0.0
+    leaf[0] = 0.0
+    bmin[0] = 0.0
     refs[0] = start
     xref[start] = 0
-    _sift_up(tree, cap)
     count = 1
     touched[0] = start
     n_touched = 1
     while count > 0:
-        i = 1
-        while i < cap:  # to the left on ties, without a branch
-            i <<= 1
-            i += tree[i] > tree[i + 1]
-        slot = i - cap
-        cumcost = tree[i]
+        nbk = (count + _BLOCK - 1) // _BLOCK
+        best = 0
+        v = bmin[0]
+        for bk in range(1, nbk):
+            if bmin[bk] < v:
+                v = bmin[bk]
+                best = bk
+        slot = best * _BLOCK
+        while leaf[slot] != v:
+            slot += 1
+        cumcost = v
         index = refs[slot]
         last = count - 1
         xref[refs[last]] = slot
         xref[index] = -1
-        tree[i] = tree[cap + last]
+        leaf[slot] = leaf[last]
         refs[slot] = refs[last]
-        tree[cap + last] = inf
+        leaf[last] = inf
         count -= 1
-        _sift_up(tree, i)
-        _sift_up(tree, cap + last)
+        b0 = slot - slot % _BLOCK
+        m = leaf[b0]
+        for j in range(b0 + 1, b0 + _BLOCK):
+            if leaf[j] < m:
+                m = leaf[j]
+        bmin[b0 // _BLOCK] = m
+        b1 = last - last % _BLOCK
+        if b1 != b0:
+            m = leaf[b1]
+            for j in range(b1 + 1, b1 + _BLOCK):
+                if leaf[j] < m:
+                    m = leaf[j]
+            bmin[b1 // _BLOCK] = m
         cum[index] = cumcost
         settled[index] = 1
         if index == end:
@@ -211,25 +203,26 @@ def _dijkstra(blocked, off, length, start, end, cum, back, xref, tree, refs, tou
             new_cum = cumcost + length[k]
             s = xref[nb]
             if s != -1:
-                if tree[cap + s] > new_cum:
-                    tree[cap + s] = new_cum
-                    _sift_up(tree, cap + s)
+                if leaf[s] > new_cum:
+                    leaf[s] = new_cum
+                    if new_cum < bmin[s // _BLOCK]:
+                        bmin[s // _BLOCK] = new_cum
                     back[nb] = k
             else:
-                if count == cap:
-                    cap = _grow(tree, cap)
-                tree[cap + count] = new_cum
+                leaf[count] = new_cum
+                if new_cum < bmin[count // _BLOCK]:
+                    bmin[count // _BLOCK] = new_cum
                 refs[count] = nb
                 xref[nb] = count
-                _sift_up(tree, cap + count)
                 count += 1
                 back[nb] = k
                 touched[n_touched] = nb
                 n_touched += 1
-    for s in range(count):  # empty the queue for the next search
+    for s in range(count):
         xref[refs[s]] = -1
-        tree[cap + s] = inf
-        _sift_up(tree, cap + s)
+        leaf[s] = inf
+    for bk in range((count + _BLOCK - 1) // _BLOCK):
+        bmin[bk] = inf
     return n_touched
 
 
@@ -283,15 +276,17 @@ class _Workspace(threading.local):
         self._grow(1)
 
     def _grow(self, size: int) -> None:
-        cap = max(1 << max(int(size - 1).bit_length(), 1), _MIN_SLOTS)
         self.size = size
         self.cum = np.full(size, np.inf)
         self.back = np.full(size, -2, dtype=np.int8)
         self.xref = np.full(size, -1, dtype=np.int32)
         self.settled = np.zeros(size, dtype=np.uint8)
         self.touched = np.empty(size, dtype=np.int64)
-        self.tree = np.full(2 * cap, np.inf)
-        self.refs = np.empty(cap, dtype=np.int32)
+        # whole blocks of slots, so a block-minimum scan never reads past the end
+        n_blocks = size // _BLOCK + 1
+        self.leaf = np.full(n_blocks * _BLOCK, np.inf)
+        self.bmin = np.full(n_blocks, np.inf)
+        self.refs = np.empty(n_blocks * _BLOCK, dtype=np.int32)
 
     def fit(self, size: int) -> _Workspace:
         if size > self.size:
@@ -343,7 +338,8 @@ class _Grid:
             ws.cum,
             ws.back,
             ws.xref,
-            ws.tree,
+            ws.leaf,
+            ws.bmin,
             ws.refs,
             ws.touched,
             ws.settled,
