@@ -10,7 +10,12 @@ import argparse
 import importlib
 import sys
 
-SUBCOMMANDS: tuple[str, ...] = ("heronav.layouts.cli", "heronav.predict.cli", "heronav.bench.cli")
+SUBCOMMANDS: tuple[str, ...] = (
+    "heronav.layouts.cli",
+    "heronav.predict.cli",
+    "heronav.bench.cli",
+    "heronav.train.cli",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

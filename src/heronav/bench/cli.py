@@ -33,7 +33,11 @@ def _config(args: argparse.Namespace) -> EnvConfig:
 
 
 def _add_common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--policy", choices=["orca", "planner"], default="orca")
+    p.add_argument("--policy", choices=["orca", "planner", "hero"], default="orca")
+    p.add_argument("--checkpoint", default=None,
+                   help="hero: a checkpoint (default: the shipped model)")  # fmt: skip
+    p.add_argument("--variant", choices=["l", "g"], default="l",
+                   help="hero without --checkpoint: the shipped -l or -g model")  # fmt: skip
     p.add_argument("--scenario", choices=["crowd", "crowd+env"], default="crowd")
     p.add_argument("--crowd-rule", choices=["circle_crossing", "square_crossing"],
                    default="circle_crossing")  # fmt: skip
@@ -69,10 +73,19 @@ def register(subparsers: Any) -> None:
     r.set_defaults(func=run_render)
 
 
-def _policy(args: argparse.Namespace):
+def _policy(args: argparse.Namespace, cfg: EnvConfig):
+    """The policy and the env config to run it in (a HERO model keeps its observation)."""
+    if args.policy == "hero":
+        from heronav.policies.lookahead import HeroPolicy, load_checkpoint, shipped_checkpoint
+
+        path = args.checkpoint or shipped_checkpoint(cfg.scenario.kind, args.variant)
+        model, trained_cfg, _ = load_checkpoint(path)
+        # The env of the evaluation, with the observation leaves the model was trained on.
+        cfg = cfg.replace(observation=trained_cfg.observation)
+        return HeroPolicy(model, cfg), cfg
     from heronav.policies import make_policy
 
-    return make_policy(args.policy, responsibility=args.responsibility)
+    return make_policy(args.policy, responsibility=args.responsibility), cfg
 
 
 def run_eval(args: argparse.Namespace) -> int:
@@ -82,7 +95,8 @@ def run_eval(args: argparse.Namespace) -> int:
 
     cfg = _config(args)
     seeds = episode_seeds("test", args.episodes, args.seed)
-    rows = evaluate(_policy(args), cfg, seeds, n_env=args.envs, progress=not args.json)
+    policy, cfg = _policy(args, cfg)
+    rows = evaluate(policy, cfg, seeds, n_env=args.envs, progress=not args.json)
     s = summarize(rows)
     if args.out:
         out = Path(args.out)
@@ -114,9 +128,8 @@ def run_render(args: argparse.Namespace) -> int:
     from heronav.envs.render import record, run_episode, trajectory_figure
     from heronav.sim import OUTCOMES
 
-    cfg = _config(args)
+    pol, cfg = _policy(args, _config(args))
     env = HeroNavEnv(cfg, render_mode="rgb_array")
-    pol = _policy(args)
     seed = episode_seeds("test", 1, args.seed)[0]
     states, infos = run_episode(
         env, lambda env, obs: pol.actions(env.sim, env.state)[0].astype(np.float32), seed=seed

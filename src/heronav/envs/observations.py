@@ -230,6 +230,25 @@ class Observer:
             self._bits = np.concatenate(parts)
         return self._bits, self._grid
 
+    def window_maps(self, state: WorldState, window_m: float, cells: int) -> np.ndarray:
+        """``(E, C, cells, cells)`` uint8 local maps over a ``window_m`` square (the local map's
+        computation with another window; e.g. the lookahead's window that covers every pose one
+        action can reach). ``window_m / resolution`` must be a multiple of ``cells``."""
+        bits, grid = self._grids(state.layout)
+        grid = grid.copy()
+        for li in np.unique(state.layout):
+            if li >= 0:
+                n = int(round(window_m / grid[li, 5]))
+                if n % cells or abs(n * grid[li, 5] - window_m) > 1e-9:
+                    raise ValueError(
+                        f"window_m: {window_m} m is not a multiple of {cells} cells of the "
+                        f"{grid[li, 5]} m grid"
+                    )
+                grid[li, 6] = n
+        out = np.empty((state.n_env, NUM_CATEGORIES, cells, cells), dtype=np.uint8)
+        local_maps(bits, grid, state.robot_pos, state.layout, np.uint16(1 << WALL), out)
+        return out
+
     def observe(self, state: WorldState) -> dict[str, np.ndarray]:
         """Observations of every env, each leaf with a leading env axis (fresh arrays)."""
         ob = self.cfg.observation

@@ -1,0 +1,29 @@
+# HERO-l in CrowdNav's crowd-only setting (paper Table 2 "Ours-crowd"): 5 humans on a 4 m
+# circle who ignore the robot, classic ORCA humans. `heronav train --config configs/hero-l-crowd.yaml`
+env:
+  action: discrete
+  crowd: {nash: false, new_goal_on_arrival: false}
+  scenario: {kind: crowd, crowd_rule: circle_crossing, n_humans: 5, max_humans: 20}
+  observation: {local_map: false}
+hero:
+  map_source: local
+  next_map: exact
+il:
+  episodes: 1000
+  updates: 2000
+  lr: 0.001
+rl:
+  episodes: 4000
+  n_env: 16
+  lr: 0.00025
+  batch_size: 64
+  updates_per_step: 0.2
+  target_every: 200
+  epsilon_start: 0.5
+  epsilon_end: 0.1
+  epsilon_episodes: 2000
+  buffer: 50000
+  val_every: 500
+  val_episodes: 200
+seed: 0
+threads: 1

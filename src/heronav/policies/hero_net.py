@@ -1,0 +1,288 @@
+"""The HERO dual-channel value network (paper section 5.2, Eq. 7, 9, 10).
+
+* Socially aware channel (Eq. 7): the robot's features and the STGCN-predicted pedestrian
+  states, embedded to a common width, through a two-layer GCN with ReLU over the graph of the
+  robot and the visible pedestrians (adjacency ``D^-1/2 (A + I) D^-1/2`` of inverse distances,
+  the predictor's Eq. 5 normalisation, :mod:`heronav.predict.graph`), then an MLP.
+* Map channel (Eq. 9): a UNet over the map concatenated with the target embedding
+  ``phi(O)`` (a learned 1 x 1 lift of the goal-vector field to ``C`` channels); the features of
+  every decoder level, sampled on a grid around the (candidate) pose, concatenated into an MLP.
+  The UNet runs once per env and decision over a window that covers every pose one action can
+  reach; each action only samples it (DESIGN.md "Cost"; docs/decisions.md "Map channel").
+* Fusion (Eq. 10): ``V = GRU(ReLU(W [F_sa, F_mg] + b))``, the GRU's hidden state carried along
+  the episode (docs/decisions.md "GRU"), then a linear value head.
+
+Every forward takes a candidate axis ``A`` (126 actions at decision time, 1 in training).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from heronav.policies.unet import UNet
+from heronav.predict.graph import edge_weights, normalize_adjacency
+from heronav.sim.config import ConfigBase, _f
+
+ROBOT_FEATURES: int = 8
+"""Robot node inputs: goal distance, goal-frame velocity (2), v_p, radius, elapsed fraction,
+goal-frame heading (cos, sin)."""
+
+
+@dataclass(frozen=True)
+class HeroNetConfig(ConfigBase):
+    """Sizes of the value network (section 5.2)."""
+
+    horizon: int = _f(4, 1)
+    """Predicted future positions per pedestrian in its node (steps of the env)."""
+    social_width: int = _f(64, 4)
+    """Width of the node embeddings and both GCN layers."""
+    map_channel: bool = True
+    """Use the map channel (Eq. 9); False leaves only the social channel (an ablation)."""
+    map_embed: int = _f(8, 1)
+    """The map and the target embedding are mixed to this many channels (1 x 1 convolution,
+    a learned category embedding) before the UNet."""
+    map_widths: tuple[int, ...] = (8, 16, 16)
+    """UNet channels per level, finest first."""
+    map_reduce: int = _f(8, 1)
+    """Each decoder level is reduced to this many channels (1 x 1 convolution) before sampling."""
+    sample_points: int = _f(5, 1)
+    """Map features are sampled on this many points per side around the pose."""
+    feature_width: int = _f(64, 4)
+    """Width of F_sa, F_mg, the fused features and the GRU."""
+    recurrent: bool = True
+    """Carry the GRU state along the episode (False: a fresh zero state at every step)."""
+
+    @property
+    def human_features(self) -> int:
+        """Pedestrian node inputs: positions now and ``horizon`` ahead, surface gap, radius."""
+        return 2 * (self.horizon + 1) + 2
+
+
+def _mlp(*sizes: int) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for i in range(len(sizes) - 1):
+        layers.append(nn.Linear(sizes[i], sizes[i + 1]))
+        if i < len(sizes) - 2:
+            layers.append(nn.ReLU(inplace=True))
+    return nn.Sequential(*layers)
+
+
+class SocialChannel(nn.Module):
+    """Eq. 7: ``F_sa = MLP(ReLU(GCN^(2)(ReLU(GCN^(1)([f_r, f_h])))))``."""
+
+    def __init__(self, cfg: HeroNetConfig) -> None:
+        super().__init__()
+        w = cfg.social_width
+        self.embed_robot = _mlp(ROBOT_FEATURES, w, w)
+        self.embed_human = _mlp(cfg.human_features, w, w)
+        self.gcn = nn.ModuleList([nn.Linear(w, w), nn.Linear(w, w)])
+        self.out = _mlp(2 * w, cfg.feature_width, cfg.feature_width)
+
+    @staticmethod
+    def adjacency(node_pos: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        """Normalised adjacency ``[..., N+1, N+1]`` over the robot (node 0) and the pedestrians.
+
+        Edge weights ``1 / max(d_ij, 0.1 m)`` between visible nodes (:func:`edge_weights`), then
+        ``D^-1/2 (A + I) D^-1/2`` (:func:`normalize_adjacency`, Eq. 5)."""
+        robot = torch.ones_like(mask[..., :1])
+        nodes = torch.cat((robot, mask), dim=-1)
+        return normalize_adjacency(edge_weights(node_pos, mask=nodes))
+
+    def forward(
+        self,
+        robot: torch.Tensor,
+        humans: torch.Tensor,
+        node_pos: torch.Tensor,
+        mask: torch.Tensor,
+    ) -> torch.Tensor:
+        """``robot [..., 8]``, ``humans [..., N, F_h]``, ``node_pos [..., N+1, 2]``,
+        ``mask [..., N]`` bool -> ``F_sa [..., feature_width]``."""
+        a = self.adjacency(node_pos, mask)
+        h = torch.cat((self.embed_robot(robot).unsqueeze(-2), self.embed_human(humans)), dim=-2)
+        for lin in self.gcn:
+            h = torch.relu(a @ lin(h))
+        neg = torch.finfo(h.dtype).min
+        pooled = h[..., 1:, :].masked_fill(~mask.unsqueeze(-1), neg).amax(dim=-2)
+        pooled = torch.where(mask.any(dim=-1, keepdim=True), pooled, torch.zeros_like(pooled))
+        return self.out(torch.cat((h[..., 0, :], pooled), dim=-1))
+
+
+class MapChannel(nn.Module):
+    """Eq. 9: ``F_mg = MLP(cat(UNet([m_t, phi(O)])))``, sampled per candidate pose.
+
+    Args:
+        cfg: network sizes.
+        in_ch: map channels ``C`` (16 categories for -l; 16 + explored + visited for -g).
+        window_m: side of the map window given to :meth:`encode` (metres).
+        sample_m: side of the square, centred on the pose and turned to the goal, on which the
+            decoder features are sampled.
+    """
+
+    def __init__(self, cfg: HeroNetConfig, in_ch: int, window_m: float, sample_m: float) -> None:
+        super().__init__()
+        self.window_m = float(window_m)
+        self.sample_m = float(sample_m)
+        self.goal_embed = nn.Conv2d(3, in_ch, 1)
+        self.embed = nn.Sequential(nn.Conv2d(2 * in_ch, cfg.map_embed, 1), nn.ReLU(inplace=True))
+        self.unet = UNet(cfg.map_embed, cfg.map_widths)
+        g = cfg.sample_points
+        u = (torch.arange(g, dtype=torch.float32) + 0.5) / g - 0.5
+        self.register_buffer("grid_uv", torch.stack(torch.meshgrid(u, u, indexing="xy"), -1))
+        self.reduce = nn.ModuleList(
+            nn.Conv2d(w, cfg.map_reduce, 1) for w in self.unet.decoder_widths
+        )
+        n_in = g * g * cfg.map_reduce * len(self.unet.decoder_widths)
+        self.mlp = _mlp(n_in, cfg.feature_width, cfg.feature_width)
+
+    def goal_field(self, goal_rel: torch.Tensor, size: int) -> torch.Tensor:
+        """``[B, 3, S, S]``: the vector from each cell centre to the goal (world axes, per
+        window side) and its length, the input of the target embedding ``phi``."""
+        s = self.window_m
+        c = (torch.arange(size, dtype=goal_rel.dtype, device=goal_rel.device) + 0.5) / size - 0.5
+        b = goal_rel.shape[0]
+        dx = (goal_rel[:, 0, None, None] / s - c[None, None, :]).expand(b, size, size)
+        dy = (goal_rel[:, 1, None, None] / s - c[None, :, None]).expand(b, size, size)
+        return torch.stack((dx, dy, torch.sqrt(dx * dx + dy * dy)), dim=1)
+
+    def encode(self, maps: torch.Tensor, goal_rel: torch.Tensor) -> list[torch.Tensor]:
+        """UNet decoder features of ``maps [B, C, S, S]`` (rows: +y, columns: +x, centred on the
+        robot) with the goal ``goal_rel [B, 2]`` (metres from the window centre)."""
+        x = maps.float()
+        phi = self.goal_embed(self.goal_field(goal_rel, x.shape[-1]))
+        feats = self.unet(self.embed(torch.cat((x, phi), dim=1)))
+        return [
+            F.avg_pool2d(red(f), 3, stride=1, padding=1, count_include_pad=False)
+            for red, f in zip(self.reduce, feats, strict=True)
+        ]
+
+    def sample(
+        self, feats: list[torch.Tensor], offset: torch.Tensor, angle: torch.Tensor
+    ) -> torch.Tensor:
+        """``F_mg [B, A, feature_width]`` at candidate poses ``offset [B, A, 2]`` (metres from the
+        window centre) with the goal frames' angles ``angle [B, A]``."""
+        b, a = angle.shape
+        cos, sin = torch.cos(angle), torch.sin(angle)
+        u, v = self.grid_uv[..., 0] * self.sample_m, self.grid_uv[..., 1] * self.sample_m
+        x = offset[..., 0, None, None] + cos[..., None, None] * u - sin[..., None, None] * v
+        y = offset[..., 1, None, None] + sin[..., None, None] * u + cos[..., None, None] * v
+        grid = torch.stack((x, y), dim=-1) * (2.0 / self.window_m)  # [B, A, G, G, 2]
+        g = grid.shape[2]
+        grid = grid.reshape(b, a * g, g, 2)
+        parts = [
+            F.grid_sample(f, grid, mode="bilinear", padding_mode="border", align_corners=False)
+            .reshape(b, f.shape[1], a, g * g)
+            .permute(0, 2, 1, 3)
+            .reshape(b, a, -1)
+            for f in feats
+        ]
+        return self.mlp(torch.cat(parts, dim=-1))
+
+
+@dataclass
+class Candidates:
+    """Network inputs of ``A`` candidate states per env (raw features, no learned part).
+
+    Attributes:
+        robot: ``[B, A, 8]`` robot node inputs (:data:`ROBOT_FEATURES`).
+        humans: ``[B, A, N, F_h]`` pedestrian node inputs.
+        node_pos: ``[B, A, N+1, 2]`` node positions relative to the robot (adjacency).
+        mask: ``[B, N]`` bool, visible pedestrians.
+        offset: ``[B, A, 2]`` candidate pose relative to the map window centre (metres).
+        angle: ``[B, A]`` goal-frame angle at the candidate pose.
+        goal_rel: ``[B, 2]`` goal relative to the map window centre (metres).
+        maps: ``[B, C, S, S]`` the map window (0/1 floats or uint8), or None.
+    """
+
+    robot: torch.Tensor
+    humans: torch.Tensor
+    node_pos: torch.Tensor
+    mask: torch.Tensor
+    offset: torch.Tensor
+    angle: torch.Tensor
+    goal_rel: torch.Tensor
+    maps: torch.Tensor | None
+
+
+class HeroValueNet(nn.Module):
+    """``V(S') `` for candidate states (Eq. 10), with the recurrent state of the episode.
+
+    Args:
+        cfg: sizes.
+        map_ch: map channels (0: no map channel).
+        window_m: side of the map window (metres).
+        sample_m: side of the sampling square of the map features (metres).
+    """
+
+    def __init__(
+        self, cfg: HeroNetConfig, *, map_ch: int = 16, window_m: float = 7.2, sample_m: float = 6.4
+    ) -> None:
+        super().__init__()
+        self.cfg = cfg
+        self.social = SocialChannel(cfg)
+        use_map = cfg.map_channel and map_ch > 0
+        self.map = MapChannel(cfg, map_ch, window_m, sample_m) if use_map else None
+        w = cfg.feature_width
+        self.fuse = nn.Linear(2 * w if use_map else w, w)
+        self.gru = nn.GRUCell(w, w)
+        self.head = nn.Linear(w, 1)
+
+    @property
+    def hidden_size(self) -> int:
+        """Size of the GRU state."""
+        return self.cfg.feature_width
+
+    def encode(self, c: Candidates) -> list[torch.Tensor] | None:
+        """The map channel's UNet features of ``c.maps`` (once per env; None without a map)."""
+        if self.map is None:
+            return None
+        if c.maps is None:
+            raise ValueError("Candidates.maps: the map channel needs a map window")
+        return self.map.encode(c.maps, c.goal_rel)
+
+    def forward(
+        self, c: Candidates, h: torch.Tensor, feats: list[torch.Tensor] | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Values ``[B, A]`` and GRU states ``[B, A, H]`` of the candidates, from the episode's
+        state ``h [B, H]`` (zeros at the start, or always with ``recurrent=False``); ``feats``:
+        :meth:`encode` of the same window (computed here when omitted)."""
+        b, a = c.angle.shape
+        mask = c.mask.unsqueeze(1).expand(b, a, c.mask.shape[-1])
+        parts = [self.social(c.robot, c.humans, c.node_pos, mask)]
+        if self.map is not None:
+            feats = self.encode(c) if feats is None else feats
+            assert feats is not None
+            parts.append(self.map.sample(feats, c.offset, c.angle))
+        x = torch.relu(self.fuse(torch.cat(parts, dim=-1)))
+        if not self.cfg.recurrent:
+            h = torch.zeros_like(h)
+        h0 = h.unsqueeze(1).expand(b, a, h.shape[-1]).reshape(b * a, -1)
+        hh = self.gru(x.reshape(b * a, -1), h0).view(b, a, -1)
+        return self.head(hh).squeeze(-1), hh
+
+
+def goal_frame_angle(dx: torch.Tensor, dy: torch.Tensor) -> torch.Tensor:
+    """Angle of the goal direction (the x axis of CrowdNav's rotated frame)."""
+    return torch.atan2(dy, dx)
+
+
+def rotate(xy: torch.Tensor, angle: torch.Tensor) -> torch.Tensor:
+    """Express world vectors ``xy [..., 2]`` in a frame turned by ``angle [...]``."""
+    c, s = torch.cos(angle)[..., None], torch.sin(angle)[..., None]
+    x, y = xy[..., :1], xy[..., 1:]
+    return torch.cat((c * x + s * y, -s * x + c * y), dim=-1)
+
+
+__all__ = [
+    "ROBOT_FEATURES",
+    "Candidates",
+    "HeroNetConfig",
+    "HeroValueNet",
+    "MapChannel",
+    "SocialChannel",
+    "goal_frame_angle",
+    "rotate",
+]

@@ -1,0 +1,419 @@
+"""The HERO policy: one-step lookahead over the 126 actions with the value network (Eq. 1).
+
+For every action the lookahead builds the exact next robot state (:func:`heronav.sim.robot_motion`),
+the predicted pedestrians (STGCN, :mod:`heronav.policies.hero_features`), the next map (a crop
+of the shared map window: the known map, "exact", or the learned predictor of Eq. 8,
+"learned"), and the reward of Eq. 2 from the env's own functions
+(:func:`heronav.sim.sweep_collisions` against the predicted pedestrians and the known
+obstacles, :func:`heronav.sim.reward`); it picks ``argmax_a R + gamma^(dt v_p) V(S'_a)``, a
+terminal candidate (collision or goal) taking no bootstrap. All actions and envs go through
+the network in one batched pass.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import torch
+from torch import nn
+
+from heronav.envs.observations import Observer
+from heronav.layouts import NUM_CATEGORIES
+from heronav.policies.hero_features import make_candidates, predict_futures
+from heronav.policies.hero_net import Candidates, HeroNetConfig, HeroValueNet
+from heronav.policies.unet import MapPredictor
+from heronav.predict import Predictor
+from heronav.sim import EnvConfig, Simulator, WorldState, action_table, reward, robot_motion
+from heronav.sim.collision import sweep_collisions
+from heronav.sim.config import ConfigBase, _f
+
+MAP_SOURCES = ("local", "cumulative", "none")
+
+
+@dataclass(frozen=True)
+class HeroConfig(ConfigBase):
+    """The HERO policy: network sizes and where its map comes from (section 5.2)."""
+
+    net: HeroNetConfig = field(default_factory=HeroNetConfig)
+    """Value network sizes."""
+    map_source: Literal["local", "cumulative", "none"] = "local"
+    """``local``: the agent-centric local map (-l); ``cumulative``: the cumulative map (-g);
+    ``none``: no map channel (open space)."""
+    next_map: Literal["exact", "learned"] = "exact"
+    """-l only: the next local map of each action as a crop of the known map ("exact") or of
+    the learned predictor's window (Eq. 8, "learned")."""
+    map_cell_m: float = _f(0.4, 0.01)
+    """-l: cell side of the map window given to the network: the local map's 5 cm cells
+    OR-pooled (max-pooled, so thin obstacles survive), as the local map itself is from 5 cm to
+    0.1 m. 0.4 m keeps the map channel's training cost near the social channel's
+    (docs/decisions.md "Map channel"); collisions with obstacles are still checked exactly,
+    against the segments, by the lookahead's reward."""
+    pad_cells: int = _f(1, 1)
+    """-l: cells added on every side of the local map window so every reachable pose's map
+    is a crop (0.25 m per step needs 0.25 m)."""
+    cumulative_cells: int = _f(32, 2)
+    """-g: the central this many cells of the cumulative map (0.4 m cells: 12.8 m) go to the
+    network; its features are sampled on a square of the same side."""
+    predictor: str = "sim"
+    """Shipped STGCN weights (or a ``.pt`` path) for the pedestrian futures."""
+
+
+class HeroModel(nn.Module):
+    """The value network and, with ``next_map="learned"``, the map predictor (Eq. 8)."""
+
+    def __init__(self, cfg: HeroConfig, env_cfg: EnvConfig) -> None:
+        super().__init__()
+        self.cfg = cfg
+        ob = env_cfg.observation
+        if cfg.map_source == "local":
+            window = ob.window_m + 2 * cfg.pad_cells * cfg.map_cell_m
+            ch, sample = NUM_CATEGORIES, ob.window_m
+        elif cfg.map_source == "cumulative":
+            window = cfg.cumulative_cells * 0.4
+            ch, sample = NUM_CATEGORIES + 2, window
+        else:
+            window, ch, sample = 1.0, 0, 1.0
+        self.window_m = window
+        self.value = HeroValueNet(cfg.net, map_ch=ch, window_m=window, sample_m=sample)
+        self.map_predictor = (
+            MapPredictor(NUM_CATEGORIES, cfg.pad_cells)
+            if cfg.map_source == "local" and cfg.next_map == "learned"
+            else None
+        )
+
+
+@dataclass
+class Observed:
+    """What one decision needs, for ``E`` envs (also what the replay buffer stores).
+
+    Attributes:
+        current: :class:`Candidates` of the observed state (``A = 1``).
+        futures: ``[E, N, K+2, 2]`` pedestrian positions now and predicted ahead.
+        window: ``[E, C, S, S]`` uint8 map window (the true one for -l, whichever source), or
+            None without a map.
+        net_maps: the window given to the network (the learned prediction with "learned").
+    """
+
+    current: Candidates
+    futures: torch.Tensor
+    window: np.ndarray | None
+    net_maps: torch.Tensor | None
+
+
+class HeroPolicy:
+    """One-step lookahead with a :class:`HeroModel` (Eq. 1), for ``E`` envs at once.
+
+    Call :meth:`act` (action indices) or :meth:`actions` (continuous env actions, the
+    evaluation runner's protocol); the GRU state of each env restarts when its episode does
+    (``state.t == 0``).
+    """
+
+    name = "hero"
+
+    def __init__(
+        self,
+        model: HeroModel,
+        env_cfg: EnvConfig,
+        *,
+        predictor: Predictor | None = None,
+    ) -> None:
+        self.model = model.eval()
+        self.cfg = model.cfg
+        self.env_cfg = env_cfg
+        self.predictor = predictor or Predictor.load(self.cfg.predictor)
+        if abs(self.predictor.dt_s - env_cfg.dt_s) > 1e-9:
+            raise ValueError(
+                f"predictor: trained at {self.predictor.dt_s} s, the env steps {env_cfg.dt_s} s"
+            )
+        rb = env_cfg.robot
+        self.table = action_table(rb.v_pref, rb.kinematics, rb.rotation_max_rad)
+        self.gamma_step = env_cfg.reward.gamma ** (env_cfg.dt_s * rb.v_pref)
+        self._observer: Observer | None = None
+        self._sim: Simulator | None = None
+        self.hidden = torch.zeros(0, model.value.hidden_size)
+        self.h_in = torch.zeros(0, model.value.hidden_size)
+        self.last_q: np.ndarray | None = None
+
+    # ---------------------------------------------------------------- observation
+    def observer(self, sim: Simulator) -> Observer:
+        """The policy's own observer of ``sim`` (the env's observation model)."""
+        if self._sim is not sim:
+            self._sim, self._observer = sim, Observer(sim)
+        assert self._observer is not None
+        return self._observer
+
+    def observe(self, sim: Simulator, state: WorldState) -> Observed:
+        """Inputs of the current state of every env (A = 1) and the predicted futures."""
+        ob = self.observer(sim)
+        for e in np.flatnonzero(state.t == 0):
+            ob.reset_env(state, int(e))
+        obs = ob.observe(state)
+        _visible_first(obs)
+        k = self.cfg.net.horizon
+        mask = torch.from_numpy(obs["humans_mask"].astype(bool))
+        fut = predict_futures(self.predictor, obs["humans"], obs["humans_mask"], k + 1)
+        now = torch.from_numpy(obs["humans"][:, :, -1]).unsqueeze(2)
+        futures = torch.cat((now, fut), dim=2)
+        window, net_maps = self._maps(sim, state, obs)
+        f32 = torch.float32
+        pos = torch.as_tensor(state.robot_pos, dtype=f32)
+        cur = make_candidates(
+            pos[:, None],
+            torch.as_tensor(state.robot_vel, dtype=f32)[:, None],
+            torch.as_tensor(state.robot_theta, dtype=f32)[:, None],
+            torch.as_tensor(state.t / self.env_cfg.max_steps, dtype=f32)[:, None],
+            torch.as_tensor(state.robot_goal, dtype=f32),
+            futures[:, :, : k + 1],
+            mask,
+            pos,
+            net_maps,
+            **self._radii(),
+        )
+        return Observed(cur, futures, window, net_maps)
+
+    def _radii(self) -> dict[str, float]:
+        c = self.env_cfg
+        return {
+            "robot_radius": c.robot.radius_m,
+            "v_pref": c.robot.v_pref,
+            "human_radius": c.crowd.radius_m,
+        }
+
+    def _maps(
+        self, sim: Simulator, state: WorldState, obs: dict[str, np.ndarray]
+    ) -> tuple[np.ndarray | None, torch.Tensor | None]:
+        src = self.cfg.map_source
+        if src == "none":
+            return None, None
+        if src == "cumulative":
+            if "cumulative_map" not in obs:
+                raise ValueError("map_source 'cumulative' needs observation.cumulative_map = true")
+            full = obs["cumulative_map"]
+            a = (full.shape[-1] - self.cfg.cumulative_cells) // 2
+            if a < 0:
+                raise ValueError(
+                    f"cumulative_cells: {self.cfg.cumulative_cells} exceeds the cumulative map's "
+                    f"{full.shape[-1]} cells"
+                )
+            w = np.ascontiguousarray(
+                full[..., a : a + self.cfg.cumulative_cells, a : a + self.cfg.cumulative_cells]
+            )
+            return w, torch.from_numpy(w)
+        ob = self.env_cfg.observation
+        p, cell = self.cfg.pad_cells, self.cfg.map_cell_m
+        cells = int(round(ob.window_m / cell)) + 2 * p
+        window = self.observer(sim).window_maps(state, cells * cell, cells)
+        if self.model.map_predictor is None:
+            return window, torch.from_numpy(window)
+        inner = torch.from_numpy(np.ascontiguousarray(window[..., p:-p, p:-p]))
+        with torch.inference_mode():
+            return window, self.model.map_predictor(inner)
+
+    # ---------------------------------------------------------------- lookahead
+    def candidates(self, state: WorldState, o: Observed) -> tuple[Candidates, np.ndarray]:
+        """The 126 candidate next states of every env and the env-side motion ``p1 (E, A, 2)``."""
+        rb = self.env_cfg.robot
+        e, a = state.n_env, self.table.shape[0]
+        params = np.broadcast_to(self.table, (e, a, 2))
+        vel, theta = robot_motion(
+            np.repeat(state.robot_theta[:, None], a, 1), params, rb.kinematics
+        )
+        p1 = state.robot_pos[:, None, :] + vel * self.env_cfg.dt_s
+        f32 = torch.float32
+        t1 = np.repeat(((state.t + 1) / self.env_cfg.max_steps)[:, None], a, 1)
+        k = self.cfg.net.horizon
+        cand = make_candidates(
+            torch.as_tensor(p1, dtype=f32),
+            torch.as_tensor(vel, dtype=f32),
+            torch.as_tensor(theta, dtype=f32),
+            torch.as_tensor(t1, dtype=f32),
+            torch.as_tensor(state.robot_goal, dtype=f32),
+            o.futures[:, :, 1 : k + 2],
+            o.current.mask,
+            torch.as_tensor(state.robot_pos, dtype=f32),
+            o.net_maps,
+            **self._radii(),
+        )
+        return cand, p1
+
+    def rewards(
+        self, sim: Simulator, state: WorldState, o: Observed, p1: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. 2 reward and terminal flag ``(E, A)`` of each action, against the predicted
+        pedestrians (visible ones) and the layout's obstacle segments (swept discs)."""
+        cfg = self.env_cfg
+        e, a = p1.shape[:2]
+        n = o.futures.shape[1]
+        fut = o.futures.numpy().astype(np.float64)
+        q0 = np.repeat(fut[:, None, :, 0], a, 1).reshape(e * a, n, 2)
+        q1 = np.repeat(fut[:, None, :, 1], a, 1).reshape(e * a, n, 2)
+        active = np.repeat(o.current.mask.numpy()[:, None], a, 1).reshape(e * a, n)
+        p0 = np.repeat(state.robot_pos[:, None], a, 1).reshape(e * a, 2)
+        p1f = np.ascontiguousarray(p1.reshape(e * a, 2))
+        lay = np.repeat(state.layout, a)
+        d_min = np.empty(e * a)
+        hit = np.empty(e * a, dtype=np.int64)
+        t_hit, d_obst, t_obst = np.empty(e * a), np.empty(e * a), np.empty(e * a)
+        sweep_collisions(
+            p0,
+            p1f,
+            np.full(e * a, cfg.robot.radius_m),
+            q0,
+            q1,
+            np.full((e * a, n), cfg.crowd.radius_m),
+            active,
+            sim.segments,
+            sim.segment_offsets,
+            lay,
+            d_min,
+            hit,
+            t_hit,
+            d_obst,
+            t_obst,
+        )
+        col_h = hit >= 0
+        col_o = (d_obst < 0) & ~col_h
+        goal = np.linalg.norm(p1f - np.repeat(state.robot_goal, a, 0), axis=1)
+        goal = (goal < cfg.robot.goal_tolerance_m) & ~col_h & ~col_o
+        steps = np.repeat(state.t + 1, a)
+        r = reward(steps, d_min, col_h, col_o, goal, cfg.reward, cfg.dt_s)
+        return r.reshape(e, a), (col_h | col_o | goal).reshape(e, a)
+
+    @torch.inference_mode()
+    def advance(self, state: WorldState, o: Observed) -> tuple[torch.Tensor, list | None]:
+        """Feed the observed states to the GRU: returns the state entering them ``h_in [E, H]``
+        (zeros where an episode starts) and the map features; :attr:`hidden` becomes the
+        state after them."""
+        e = state.n_env
+        if self.hidden.shape[0] != e:
+            self.hidden = torch.zeros(e, self.model.value.hidden_size)
+        h_in = torch.where(torch.as_tensor(state.t == 0)[:, None], 0.0, self.hidden)
+        net = self.model.value
+        feats = net.encode(o.current)
+        _, h_now = net(o.current, h_in, feats)
+        self.hidden = h_now[:, 0]
+        self.h_in = h_in
+        return h_in, feats
+
+    @torch.inference_mode()
+    def q_values(self, sim: Simulator, state: WorldState, o: Observed) -> np.ndarray:
+        """``(E, 126)`` ``R + gamma^(dt v_p) V(S')`` of every env (after :meth:`advance`)."""
+        _, feats = self.advance(state, o)
+        cand, p1 = self.candidates(state, o)
+        v, _ = self.model.value(cand, self.hidden, feats)
+        r, term = self.rewards(sim, state, o, p1)
+        return r + self.gamma_step * np.where(term, 0.0, v.numpy().astype(np.float64))
+
+    def act(
+        self,
+        sim: Simulator,
+        state: WorldState,
+        *,
+        epsilon: float = 0.0,
+        rng: np.random.Generator | None = None,
+        observed: Observed | None = None,
+    ) -> np.ndarray:
+        """``(E,)`` action indices: the lookahead's argmax, or with probability ``epsilon`` a
+        uniformly random action (exploration over the action set, DESIGN.md)."""
+        o = observed if observed is not None else self.observe(sim, state)
+        q = self.q_values(sim, state, o)
+        self.last_q = q
+        act = np.argmax(q, axis=1)
+        if epsilon > 0:
+            if rng is None:
+                raise ValueError("rng: epsilon-greedy needs a generator")
+            explore = rng.random(state.n_env) < epsilon
+            act = np.where(explore, rng.integers(0, q.shape[1], state.n_env), act)
+        return act
+
+    def actions(self, sim: Simulator, state: WorldState) -> np.ndarray:
+        """Continuous env actions (``[-1, 1]^2``) equal to the chosen discrete actions."""
+        params = self.table[self.act(sim, state)]
+        rb = self.env_cfg.robot
+        if rb.kinematics == "holonomic":
+            return params / rb.v_pref
+        return np.stack(
+            (params[:, 0] / rb.v_pref * 2.0 - 1.0, params[:, 1] / rb.rotation_max_rad), axis=1
+        )
+
+
+def _visible_first(obs: dict[str, np.ndarray]) -> None:
+    """Sort each env's visible pedestrians first and drop the slots no env uses (in place):
+    the graph then has as many nodes as the most crowded view, not ``max_humans``."""
+    mask = obs["humans_mask"].astype(bool)
+    order = np.argsort(~mask, axis=1, kind="stable")
+    n = max(int(mask.sum(axis=1).max(initial=0)), 1)
+    order = order[:, :n]
+    obs["humans_mask"] = np.take_along_axis(mask, order, 1).astype(np.uint8)
+    obs["humans"] = np.take_along_axis(obs["humans"], order[:, :, None, None], 1)
+
+
+# -------------------------------------------------------------------- checkpoints
+def save_checkpoint(path: str | Path, model: HeroModel, env_cfg: EnvConfig, **extra: Any) -> None:
+    """Write the model with its configs (atomically: a temporary file, then a rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    payload = {
+        "format": "heronav.hero/1",
+        "hero": model.cfg.to_dict(),
+        "env": env_cfg.to_dict(),
+        "state_dict": model.state_dict(),
+        **extra,
+    }
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(payload, tmp)
+    tmp.replace(path)
+
+
+WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
+"""Shipped HERO checkpoints (``hero-{l,g}-{crowd,env}.pt``)."""
+
+
+def shipped_checkpoint(kind: str, variant: str = "l") -> Path:
+    """The shipped model of a scenario kind (``crowd`` / ``crowd+env``) and variant (l / g)."""
+    if variant not in ("l", "g"):
+        raise ValueError(f"variant: {variant!r} is not one of ['l', 'g']")
+    if kind not in ("crowd", "crowd+env"):
+        raise ValueError(f"kind: {kind!r} is not one of ['crowd', 'crowd+env']")
+    path = WEIGHTS_DIR / f"hero-{variant}-{'crowd' if kind == 'crowd' else 'env'}.pt"
+    if not path.is_file():
+        shipped = sorted(p.name for p in WEIGHTS_DIR.glob("*.pt")) if WEIGHTS_DIR.is_dir() else []
+        raise FileNotFoundError(
+            f"no shipped HERO-{variant} model for {kind!r} ({path.name}); shipped: {shipped}; "
+            "pass --checkpoint"
+        )
+    return path
+
+
+def load_checkpoint(path: str | Path) -> tuple[HeroModel, EnvConfig, dict[str, Any]]:
+    """Read a checkpoint written by :func:`save_checkpoint` (``weights_only=True``)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"checkpoint: {path} does not exist")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # noqa: BLE001 - a corrupt file names itself
+        raise ValueError(f"checkpoint: {path} is not a readable torch file ({exc})") from exc
+    if not isinstance(payload, dict) or payload.get("format") != "heronav.hero/1":
+        raise ValueError(f"checkpoint: {path} is not a HERO checkpoint (format heronav.hero/1)")
+    cfg = HeroConfig.from_dict(payload["hero"])
+    env_cfg = EnvConfig.from_dict(payload["env"])
+    model = HeroModel(cfg, env_cfg)
+    model.load_state_dict(payload["state_dict"])
+    extra = {k: v for k, v in payload.items() if k not in ("hero", "env", "state_dict", "format")}
+    return model, env_cfg, extra
+
+
+__all__ = [
+    "MAP_SOURCES",
+    "HeroConfig",
+    "HeroModel",
+    "HeroPolicy",
+    "Observed",
+    "load_checkpoint",
+    "save_checkpoint",
+    "shipped_checkpoint",
+]

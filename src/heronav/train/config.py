@@ -1,0 +1,93 @@
+"""Training configuration of the HERO policy (DESIGN.md "Learning"; one YAML file per run)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+from heronav.policies.lookahead import HeroConfig
+from heronav.sim.config import ConfigBase, ConfigError, EnvConfig, _f
+
+
+@dataclass(frozen=True)
+class ILConfig(ConfigBase):
+    """Imitation warm start: fit the value to the discounted returns of expert episodes
+    (CrowdNav's imitation learning)."""
+
+    episodes: int = _f(1000, 0)
+    """Expert demonstrations (0: no warm start)."""
+    expert: Literal["auto", "orca", "planner"] = "auto"
+    """``orca`` (ORCA*, open crowds), ``planner`` (geodesic waypoints + ORCA, layouts);
+    ``auto`` picks by scenario."""
+    responsibility: float = _f(1.0, 0.0, 1.0)
+    """The expert's ORCA share toward pedestrians (1: they ignore the robot)."""
+    updates: int = _f(2000, 0)
+    """Gradient steps on the demonstrations."""
+    lr: float = _f(1e-3, 0.0)
+    """Adam learning rate."""
+
+
+@dataclass(frozen=True)
+class RLConfig(ConfigBase):
+    """Deep value learning with one-step lookahead (CrowdNav/RGL style)."""
+
+    episodes: int = _f(4000, 0)
+    """Training episodes."""
+    n_env: int = _f(16, 1)
+    """Envs played together; each collection round plays one episode in each."""
+    lr: float = _f(2.5e-4, 0.0)
+    """Adam learning rate."""
+    batch_size: int = _f(64, 1)
+    """Records per gradient step."""
+    updates_per_step: float = _f(0.25, 0.0)
+    """Gradient steps per collected env step."""
+    target_every: int = _f(250, 1)
+    """Copy the network to the target network every this many gradient steps."""
+    epsilon_start: float = _f(0.5, 0.0, 1.0)
+    """Initial exploration rate (uniform over the action set)."""
+    epsilon_end: float = _f(0.1, 0.0, 1.0)
+    """Final exploration rate."""
+    epsilon_episodes: int = _f(2000, 1)
+    """Linear decay of the exploration rate over this many episodes."""
+    buffer: int = _f(50_000, 1)
+    """Replay capacity (states)."""
+    grad_clip: float = _f(10.0, 0.0)
+    """Gradient norm clip (0: none)."""
+    val_every: int = _f(500, 1)
+    """Validate (and checkpoint) every this many episodes."""
+    val_episodes: int = _f(200, 1)
+    """Validation episodes (fixed validation seeds)."""
+
+
+@dataclass(frozen=True)
+class TrainConfig(ConfigBase):
+    """A training run: the env, the policy and both phases."""
+
+    env: EnvConfig = field(default_factory=EnvConfig)
+    """The env trained in (its reward is the one of the tables)."""
+    hero: HeroConfig = field(default_factory=HeroConfig)
+    """The policy and network."""
+    il: ILConfig = field(default_factory=ILConfig)
+    """Imitation warm start."""
+    rl: RLConfig = field(default_factory=RLConfig)
+    """Reinforcement learning."""
+    seed: int = _f(0, 0, 4)
+    """Training seed: network initialisation, exploration and the training episodes (seed s
+    uses training episode seeds from 200,000 s; heronav.bench.seeds)."""
+    threads: int = _f(2, 1)
+    """Torch threads."""
+
+    def _validate(self) -> None:
+        if self.hero.map_source == "cumulative" and not self.env.observation.cumulative_map:
+            raise ConfigError(
+                "TrainConfig.hero.map_source: 'cumulative' needs env.observation.cumulative_map"
+            )
+        if self.env.action != "discrete":
+            raise ConfigError("TrainConfig.env.action: the lookahead needs 'discrete'")
+
+    @property
+    def expert(self) -> str:
+        """The imitation expert actually used."""
+        if self.il.expert != "auto":
+            return self.il.expert
+        return "orca" if self.env.scenario.kind == "crowd" else "planner"

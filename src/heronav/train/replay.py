@@ -1,0 +1,166 @@
+"""Replay memory of observed states and their transitions (DESIGN.md "Learning").
+
+Each record is one observed state: the value network's raw inputs (a
+:class:`~heronav.policies.hero_net.Candidates` with ``A = 1``, the map window bit-packed), the
+GRU state entering it, and, when the robot acted from it, the reward, whether the step was
+terminal and the index of the next state's record. Storing states once (not ``(s, s')``
+pairs) halves the memory; a ring buffer with per-slot generations detects a next state that
+was overwritten. Also kept: the Monte Carlo return of the state (imitation targets).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from heronav.policies.hero_net import ROBOT_FEATURES, Candidates
+
+_FIELDS = ("robot", "humans", "node_pos", "mask", "angle", "goal_rel", "h_in")
+_TRANSITION = ("reward", "terminal", "nxt", "nxt_gen", "ret", "has_tr", "gen")
+
+
+class ReplayBuffer:
+    """Ring buffer of states.
+
+    Args:
+        capacity: records kept.
+        n_humans: pedestrian slots (``max_humans``).
+        human_features: pedestrian node width.
+        hidden: GRU state size.
+        map_shape: ``(C, S, S)`` of the map window, or None.
+    """
+
+    def __init__(
+        self,
+        capacity: int,
+        n_humans: int,
+        human_features: int,
+        hidden: int,
+        map_shape: tuple[int, int, int] | None,
+    ) -> None:
+        c = int(capacity)
+        if c < 1:
+            raise ValueError(f"capacity: {capacity} must be >= 1")
+        self.capacity = c
+        self.n_humans = n_humans
+        self.map_shape = map_shape
+        self.robot = np.zeros((c, ROBOT_FEATURES), np.float32)
+        self.humans = np.zeros((c, n_humans, human_features), np.float32)
+        self.node_pos = np.zeros((c, n_humans + 1, 2), np.float32)
+        self.mask = np.zeros((c, n_humans), bool)
+        self.angle = np.zeros(c, np.float32)
+        self.goal_rel = np.zeros((c, 2), np.float32)
+        self.h_in = np.zeros((c, hidden), np.float32)
+        self.maps = (
+            np.zeros((c, (map_shape[0] + 7) // 8, map_shape[1], map_shape[2]), np.uint8)
+            if map_shape is not None
+            else None
+        )
+        self.reward = np.zeros(c, np.float32)
+        self.terminal = np.zeros(c, bool)
+        self.nxt = np.full(c, -1, np.int64)
+        self.nxt_gen = np.zeros(c, np.int64)
+        self.ret = np.zeros(c, np.float32)
+        self.has_tr = np.zeros(c, bool)
+        self.gen = np.full(c, -1, np.int64)
+        self.count = 0
+        """Records ever added (the generation of the next one)."""
+
+    def __len__(self) -> int:
+        return min(self.count, self.capacity)
+
+    def add(self, cur: Candidates, e: int, h_in: torch.Tensor, window: np.ndarray | None) -> int:
+        """Store env ``e`` of ``cur`` (``A = 1``) with the GRU state ``h_in [E, H]``; returns the
+        slot. The map ``window [E, C, S, S]`` is stored bit-packed."""
+        i = self.count % self.capacity
+        n = cur.mask.shape[1]
+        self.robot[i] = cur.robot[e, 0].numpy()
+        self.humans[i] = 0.0
+        self.humans[i, :n] = cur.humans[e, 0].numpy()
+        self.node_pos[i] = 0.0
+        self.node_pos[i, : n + 1] = cur.node_pos[e, 0].numpy()
+        self.mask[i] = False
+        self.mask[i, :n] = cur.mask[e].numpy()
+        self.angle[i] = float(cur.angle[e, 0])
+        self.goal_rel[i] = cur.goal_rel[e].numpy()
+        self.h_in[i] = h_in[e].numpy()
+        if self.maps is not None:
+            if window is None:
+                raise ValueError("window: this buffer stores maps")
+            self.maps[i] = np.packbits(window[e].astype(bool), axis=0)
+        self.has_tr[i] = False
+        self.nxt[i] = -1
+        self.ret[i] = 0.0
+        self.gen[i] = self.count
+        self.count += 1
+        return i
+
+    def set_transition(self, i: int, reward: float, terminal: bool) -> None:
+        """The robot acted from record ``i``: its reward and whether the step ended the task."""
+        self.reward[i] = reward
+        self.terminal[i] = terminal
+        self.has_tr[i] = True
+
+    def link(self, i: int, j: int) -> None:
+        """Record ``j`` is the state after record ``i``'s step."""
+        self.nxt[i] = j
+        self.nxt_gen[i] = self.gen[j]
+
+    def valid(self, need_next: bool) -> np.ndarray:
+        """Slots usable for training: with a transition and, for TD targets of non-terminal
+        steps, a next state that is still stored."""
+        n = len(self)
+        ok = self.has_tr[:n].copy()
+        if need_next:
+            nxt = self.nxt[:n]
+            live = (nxt >= 0) & (self.gen[np.maximum(nxt, 0)] == self.nxt_gen[:n])
+            ok &= self.terminal[:n] | live
+        return np.flatnonzero(ok)
+
+    def candidates(self, idx: np.ndarray) -> tuple[Candidates, torch.Tensor]:
+        """The records ``idx`` as network inputs (``A = 1``) and their GRU states."""
+        t = torch.from_numpy
+        maps = None
+        if self.maps is not None and self.map_shape is not None:
+            bits = np.unpackbits(self.maps[idx], axis=1, count=self.map_shape[0])
+            maps = t(bits).float()
+        b = len(idx)
+        return (
+            Candidates(
+                robot=t(self.robot[idx])[:, None],
+                humans=t(self.humans[idx])[:, None],
+                node_pos=t(self.node_pos[idx])[:, None],
+                mask=t(self.mask[idx]),
+                offset=torch.zeros(b, 1, 2),
+                angle=t(self.angle[idx])[:, None],
+                goal_rel=t(self.goal_rel[idx]),
+                maps=maps,
+            ),
+            t(self.h_in[idx]),
+        )
+
+    # -------------------------------------------------------------- persistence
+    def save(self, path: str | Path) -> None:
+        """Write the buffer (``.npz``, uncompressed) atomically."""
+        path = Path(path)
+        arrays = {k: getattr(self, k) for k in (*_FIELDS, *_TRANSITION)}
+        if self.maps is not None:
+            arrays["maps"] = self.maps
+        arrays["count"] = np.array(self.count)
+        tmp = path.with_name(path.name + ".tmp.npz")
+        np.savez(tmp, **arrays)
+        tmp.replace(path)
+
+    def load(self, path: str | Path) -> None:
+        """Restore a buffer written by :meth:`save` (same shapes)."""
+        with np.load(path) as z:
+            for k in (*_FIELDS, *_TRANSITION, *(("maps",) if self.maps is not None else ())):
+                if z[k].shape != getattr(self, k).shape:
+                    raise ValueError(
+                        f"replay {path}: field {k} has shape {z[k].shape}, "
+                        f"expected {getattr(self, k).shape}"
+                    )
+                getattr(self, k)[...] = z[k]
+            self.count = int(z["count"])

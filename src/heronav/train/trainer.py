@@ -1,0 +1,459 @@
+"""Imitation + RL training of the HERO value network (paper section 5.2; DESIGN.md "Learning").
+
+1. **Imitation warm start** (CrowdNav): expert episodes (ORCA* in open crowds, geodesic planner
+   + ORCA in layouts) fill the replay memory; the value is fitted to their discounted returns
+   ``G_t = r_t + gamma^(dt v_p) G_{t+1}``.
+2. **RL**: collection rounds on the batched simulator, one episode per env and round, the
+   policy's one-step lookahead choosing actions epsilon-greedily over the action set; after each
+   round, gradient steps on TD targets ``r + gamma^(dt v_p) V_target(s')`` (no bootstrap on
+   terminal steps; a timeout bootstraps, it is a truncation), Adam, a target network copied
+   every ``target_every`` steps; validation on fixed validation seeds, the best checkpoint kept.
+
+Runs resume: everything a run depends on (networks, optimiser, replay memory, generator state,
+counters, the log's length) is written at each checkpoint, and a resumed run continues exactly
+as the uninterrupted one would (tested). Checkpoints sit at round boundaries, where no episode
+is in flight.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import json
+import shutil
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from heronav.bench import evaluate, summarize
+from heronav.bench.seeds import episode_seeds
+from heronav.policies import make_policy
+from heronav.policies.lookahead import HeroModel, HeroPolicy, save_checkpoint
+from heronav.sim import OUTCOMES, Simulator, continuous_to_params
+from heronav.train.config import TrainConfig
+from heronav.train.replay import ReplayBuffer
+
+LOG_FIELDS = (
+    "phase",
+    "episodes",
+    "env_steps",
+    "updates",
+    "epsilon",
+    "loss",
+    "sr",
+    "cp",
+    "co",
+    "timeout",
+    "ar",
+    "wall_s",
+)
+"""Columns of ``log.csv`` (one row per collection round, IL fit and validation)."""
+
+IL_SEED_OFFSET = 150_000
+"""Imitation episode ``k`` of training seed ``s`` uses seed ``200,000 s + 150,000 + k``."""
+
+
+class Trainer:
+    """A training run writing into ``out``.
+
+    Args:
+        cfg: the run's configuration.
+        out: output directory (config, logs, checkpoints).
+        predictor: optional STGCN predictor (default: ``cfg.hero.predictor``).
+    """
+
+    def __init__(self, cfg: TrainConfig, out: str | Path, *, predictor=None) -> None:
+        self.cfg = cfg
+        self.out = Path(out)
+        self.env_cfg = cfg.env
+        torch.manual_seed(cfg.seed)
+        self.model = HeroModel(cfg.hero, cfg.env)
+        self.target = copy.deepcopy(self.model).eval()
+        self.policy = HeroPolicy(self.model, cfg.env, predictor=predictor)
+        self.opt = torch.optim.Adam(self.model.parameters(), lr=cfg.il.lr)
+        self.sim = Simulator(cfg.env, cfg.rl.n_env)
+        self.state = self.sim.new_state()
+        net = self.model.value
+        map_shape = None
+        if cfg.hero.map_source != "none":
+            o = self._probe()
+            assert o.window is not None
+            map_shape = tuple(o.window.shape[1:])
+        self.buffer = ReplayBuffer(
+            cfg.rl.buffer,
+            cfg.env.scenario.max_humans,
+            cfg.hero.net.human_features,
+            net.hidden_size,
+            map_shape,  # type: ignore[arg-type]
+        )
+        self.rng = np.random.default_rng([cfg.seed, 20_231])
+        self.progress: dict[str, Any] = {
+            "il_episodes": 0,
+            "il_updates": 0,
+            "episodes": 0,
+            "env_steps": 0,
+            "updates": 0,
+            "best_sr": -1.0,
+            "best_ar": -np.inf,
+            "log_rows": 0,
+            "val_done": 0,
+        }
+        self._writer = None
+        self._t0 = time.perf_counter()
+        self._wall0 = 0.0
+
+    def _probe(self):
+        rng = np.random.default_rng(0)
+        for e in range(self.sim.n_env):
+            self.sim.reset_env(self.state, e, rng)
+        return self.policy.observe(self.sim, self.state)
+
+    # ------------------------------------------------------------------ collection
+    def _seeds(self, phase: str, start: int, n: int) -> list[int]:
+        base = 200_000 * self.cfg.seed + (IL_SEED_OFFSET if phase == "il" else 0)
+        return episode_seeds("train", n, base + start)
+
+    def collect(self, seeds: list[int], *, epsilon: float, expert=None) -> dict[str, Any]:
+        """Play one episode per seed (at most ``n_env``) into the replay memory.
+
+        Returns the round's statistics (outcomes, steps, discounted returns).
+        """
+        sim, st, pol, buf = self.sim, self.state, self.policy, self.buffer
+        ne = sim.n_env
+        k = len(seeds)
+        rngs = [np.random.default_rng(s) for s in seeds] + [
+            np.random.default_rng(0) for _ in range(ne - k)
+        ]
+        for e in range(ne):
+            sim.reset_env(st, e, rngs[e])
+        running = np.arange(ne) < k
+        prev = np.full(ne, -1)
+        recs: list[list[int]] = [[] for _ in range(ne)]
+        rews: list[list[float]] = [[] for _ in range(ne)]
+        outcome = np.zeros(ne, dtype=np.int64)
+        pending: list[int] = []
+        table = pol.table
+        rb = self.env_cfg.robot
+        steps = 0
+        while True:
+            o = pol.observe(sim, st)
+            if expert is None:
+                act = pol.act(sim, st, epsilon=epsilon, rng=self.rng, observed=o)
+                params = table[act]
+            else:
+                pol.advance(st, o)
+                cont = expert.actions(sim, st)
+                params = continuous_to_params(cont, rb.v_pref, rb.kinematics, rb.rotation_max_rad)
+            h_in = pol.h_in
+            for e in pending:
+                buf.link(prev[e], buf.add(o.current, e, h_in, o.window))
+            pending = []
+            if not running.any():
+                break
+            for e in np.flatnonzero(running):
+                j = buf.add(o.current, e, h_in, o.window)
+                if prev[e] >= 0:
+                    buf.link(prev[e], j)
+                prev[e] = j
+                recs[e].append(j)
+            params = np.where(running[:, None], params, 0.0)
+            st, ev = sim.step(st, params, rngs, inplace=True)
+            for e in np.flatnonzero(running):
+                steps += 1
+                buf.set_transition(prev[e], float(ev.reward[e]), bool(ev.terminated[e]))
+                rews[e].append(float(ev.reward[e]))
+                if ev.terminated[e] or ev.truncated[e]:
+                    running[e] = False
+                    outcome[e] = ev.outcome[e]
+                    if not ev.terminated[e]:
+                        pending.append(e)
+        g = pol.gamma_step
+        disc = []
+        for e in range(k):
+            ret = 0.0
+            for j, r in zip(reversed(recs[e]), reversed(rews[e]), strict=True):
+                ret = r + g * ret
+                buf.ret[j] = ret
+            disc.append(ret)
+        names = [OUTCOMES[int(c)] for c in outcome[:k]]
+        return {
+            "steps": steps,
+            "sr": names.count("success") / k,
+            "cp": names.count("collision_human") / k,
+            "co": names.count("collision_obstacle") / k,
+            "timeout": names.count("timeout") / k,
+            "ar": float(np.mean(disc)),
+        }
+
+    # ------------------------------------------------------------------ updates
+    def _inputs(self, net_model: HeroModel, idx: np.ndarray):
+        c, h = self.buffer.candidates(idx)
+        map_loss = None
+        mp = net_model.map_predictor
+        if mp is not None and c.maps is not None:
+            p = mp.pad
+            inner = c.maps[..., p:-p, p:-p]
+            if net_model is self.model:
+                map_loss = mp.loss(inner, c.maps)
+            with torch.no_grad():
+                c.maps = mp(inner)
+        return c, h, map_loss
+
+    def update(self, phase: str) -> float:
+        """One gradient step; returns the loss."""
+        buf, b = self.buffer, self.cfg.rl.batch_size
+        pool = buf.valid(need_next=phase == "rl")
+        if pool.size == 0:
+            return float("nan")
+        idx = self.rng.choice(pool, size=min(b, pool.size), replace=pool.size < b)
+        c, h, map_loss = self._inputs(self.model, idx)
+        v = self.model.value(c, h)[0][:, 0]
+        if phase == "il":
+            y = torch.from_numpy(buf.ret[idx])
+        else:
+            term = buf.terminal[idx]
+            nxt = np.where(term, idx, buf.nxt[idx])
+            with torch.no_grad():
+                c2, h2, _ = self._inputs(self.target, nxt)
+                v2 = self.target.value(c2, h2)[0][:, 0]
+            y = torch.from_numpy(buf.reward[idx]) + self.policy.gamma_step * torch.where(
+                torch.from_numpy(term), 0.0, v2
+            )
+        loss = F.mse_loss(v, y)
+        total = loss if map_loss is None else loss + map_loss
+        self.opt.zero_grad(set_to_none=True)
+        total.backward()
+        if self.cfg.rl.grad_clip > 0:
+            torch.nn.utils.clip_grad_norm_(self.model.parameters(), self.cfg.rl.grad_clip)
+        self.opt.step()
+        self.progress["updates" if phase == "rl" else "il_updates"] += 1
+        if phase == "rl" and self.progress["updates"] % self.cfg.rl.target_every == 0:
+            self.target.load_state_dict(self.model.state_dict())
+        return float(loss.detach())
+
+    def epsilon(self) -> float:
+        """Linear decay over ``epsilon_episodes`` RL episodes."""
+        r = self.cfg.rl
+        f = min(self.progress["episodes"] / r.epsilon_episodes, 1.0)
+        return r.epsilon_start + f * (r.epsilon_end - r.epsilon_start)
+
+    # ------------------------------------------------------------------ validation
+    def validate(self) -> dict[str, Any]:
+        """SR and the other table columns on the fixed validation seeds (greedy policy)."""
+        cfg = self.env_cfg
+        if cfg.scenario.kind == "crowd+env" and cfg.scenario.split == "train":
+            cfg = cfg.replace(scenario={"split": "val"})
+        self.model.eval()
+        rows = evaluate(
+            self.policy,
+            cfg,
+            episode_seeds("val", self.cfg.rl.val_episodes),
+            n_env=self.cfg.rl.n_env,
+        )
+        return summarize(rows)
+
+    # ------------------------------------------------------------------ logging
+    def _log(self, row: dict[str, Any]) -> None:
+        path = self.out / "log.csv"
+        new = not path.exists()
+        full = {k: row.get(k, "") for k in LOG_FIELDS}
+        full["wall_s"] = round(self._wall0 + time.perf_counter() - self._t0, 2)
+        with path.open("a", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=LOG_FIELDS)
+            if new:
+                w.writeheader()
+            w.writerow(full)
+        self.progress["log_rows"] += 1
+        if self._writer is not None:
+            step = int(self.progress["episodes"] + self.progress["il_episodes"])
+            for k in ("loss", "sr", "cp", "co", "timeout", "ar", "epsilon"):
+                v = row.get(k, "")
+                if v != "" and v is not None and np.isfinite(v):
+                    self._writer.add_scalar(f"{row['phase']}/{k}", float(v), step)
+
+    def _open_writer(self) -> None:
+        try:
+            from torch.utils.tensorboard import SummaryWriter
+        except ImportError:  # tensorboard is a dependency; keep CSV logs if it is absent
+            self._writer = None
+            return
+        self._writer = SummaryWriter(str(self.out / "tb"))
+
+    # ------------------------------------------------------------------ checkpoints
+    def save(self) -> None:
+        """Write the resume state (atomically, as a directory switch) and ``last.pt``."""
+        tmp = self.out / "resume.tmp"
+        if tmp.exists():
+            shutil.rmtree(tmp)
+        tmp.mkdir(parents=True)
+        torch.save(
+            {
+                "model": self.model.state_dict(),
+                "target": self.target.state_dict(),
+                "opt": self.opt.state_dict(),
+            },
+            tmp / "train_state.pt",
+        )
+        self.buffer.save(tmp / "replay.npz")
+        prog = dict(self.progress)
+        prog["rng"] = self.rng.bit_generator.state
+        prog["wall_s"] = self._wall0 + time.perf_counter() - self._t0
+        (tmp / "progress.json").write_text(json.dumps(prog, default=_jsonable))
+        cur, old = self.out / "resume", self.out / "resume.old"
+        if cur.exists():
+            if old.exists():
+                shutil.rmtree(old)
+            cur.rename(old)
+        tmp.rename(cur)
+        if old.exists():
+            shutil.rmtree(old)
+        save_checkpoint(self.out / "last.pt", self.model, self.env_cfg, progress=_plain(prog))
+
+    def load(self) -> bool:
+        """Restore the last resume state; False when there is none."""
+        cur = self.out / "resume"
+        if not (cur / "progress.json").exists():
+            cur = self.out / "resume.old"
+            if not (cur / "progress.json").exists():
+                return False
+        st = torch.load(cur / "train_state.pt", map_location="cpu", weights_only=True)
+        self.model.load_state_dict(st["model"])
+        self.target.load_state_dict(st["target"])
+        self.opt.load_state_dict(st["opt"])
+        self.buffer.load(cur / "replay.npz")
+        prog = json.loads((cur / "progress.json").read_text())
+        self.rng.bit_generator.state = prog.pop("rng")
+        self._wall0 = float(prog.pop("wall_s"))
+        self.progress.update(prog)
+        log = self.out / "log.csv"
+        if log.exists():  # drop rows written after the checkpoint
+            lines = log.read_text().splitlines(keepends=True)
+            log.write_text("".join(lines[: 1 + self.progress["log_rows"]]))
+        return True
+
+    # ------------------------------------------------------------------ the run
+    def run(self, *, resume: bool = False, progress: bool = True, max_rounds: int | None = None):
+        """Train (or continue a run); returns the last validation summary (or None).
+
+        Args:
+            resume: continue from ``out/resume`` when present.
+            progress: show a progress bar.
+            max_rounds: stop after this many collection rounds (tests; the state is saved).
+        """
+        cfg = self.cfg
+        self.out.mkdir(parents=True, exist_ok=True)
+        if resume and self.load():
+            pass
+        else:
+            for stale in ("log.csv", "resume", "resume.old", "tb"):
+                p = self.out / stale
+                if p.is_dir():
+                    shutil.rmtree(p)
+                elif p.exists():
+                    p.unlink()
+        cfg.to_yaml(self.out / "config.yaml")
+        self._open_writer()
+        torch.set_num_threads(cfg.threads)
+        total = cfg.il.episodes + cfg.rl.episodes
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=total, desc="train", unit="ep")
+            bar.update(self.progress["il_episodes"] + self.progress["episodes"])
+        rounds = 0
+        summary = None
+        ne = cfg.rl.n_env
+        pr = self.progress
+        try:
+            # Imitation: demonstrations, then the fit.
+            if cfg.il.episodes and pr["il_episodes"] < cfg.il.episodes:
+                expert = make_policy(cfg.expert, responsibility=cfg.il.responsibility)
+                while pr["il_episodes"] < cfg.il.episodes:
+                    n = min(ne, cfg.il.episodes - pr["il_episodes"])
+                    st = self.collect(self._seeds("il", pr["il_episodes"], n), epsilon=0.0,
+                                      expert=expert)  # fmt: skip
+                    pr["il_episodes"] += n
+                    self._log({"phase": "il_collect", **st, "episodes": pr["il_episodes"]})
+                    if bar is not None:
+                        bar.update(n)
+                    rounds += 1
+                    if max_rounds is not None and rounds >= max_rounds:
+                        self.save()
+                        return None
+                self.save()
+            if pr["il_updates"] < cfg.il.updates:
+                for g in self.opt.param_groups:
+                    g["lr"] = cfg.il.lr
+                losses = [self.update("il") for _ in range(cfg.il.updates - pr["il_updates"])]
+                self.target.load_state_dict(self.model.state_dict())
+                self._log({"phase": "il_fit", "loss": float(np.mean(losses))})
+                self.save()
+            for g in self.opt.param_groups:
+                g["lr"] = cfg.rl.lr
+            # RL.
+            while pr["episodes"] < cfg.rl.episodes:
+                n = min(ne, cfg.rl.episodes - pr["episodes"])
+                eps = self.epsilon()
+                self.model.eval()
+                st = self.collect(self._seeds("rl", pr["episodes"], n), epsilon=eps)
+                pr["episodes"] += n
+                pr["env_steps"] += st["steps"]
+                self.model.train()
+                n_up = int(round(cfg.rl.updates_per_step * st["steps"]))
+                losses = [self.update("rl") for _ in range(n_up)]
+                loss = float(np.mean(losses)) if losses else float("nan")
+                self._log({"phase": "rl", **st, "epsilon": eps, "loss": loss,
+                           "episodes": pr["episodes"], "env_steps": pr["env_steps"],
+                           "updates": pr["updates"]})  # fmt: skip
+                if bar is not None:
+                    bar.update(n)
+                    bar.set_postfix(eps=f"{eps:.2f}", loss=f"{loss:.4f}", sr=f"{st['sr']:.2f}")
+                rounds += 1
+                due = pr["episodes"] // cfg.rl.val_every > pr["val_done"]
+                if due or pr["episodes"] >= cfg.rl.episodes:
+                    summary = self._validate_and_keep()
+                    pr["val_done"] = pr["episodes"] // cfg.rl.val_every
+                    self.save()
+                if max_rounds is not None and rounds >= max_rounds:
+                    self.save()
+                    return summary
+        finally:
+            if bar is not None:
+                bar.close()
+            if self._writer is not None:
+                self._writer.close()
+        return summary
+
+    def _validate_and_keep(self) -> dict[str, Any]:
+        s = self.validate()
+        pr = self.progress
+        self._log({"phase": "val", **{k: s[k] for k in ("sr", "cp", "co", "timeout", "ar")},
+                   "episodes": pr["episodes"], "env_steps": pr["env_steps"],
+                   "updates": pr["updates"]})  # fmt: skip
+        if (s["sr"], s["ar"]) > (pr["best_sr"], pr["best_ar"]):
+            pr["best_sr"], pr["best_ar"] = float(s["sr"]), float(s["ar"])
+            save_checkpoint(
+                self.out / "best.pt",
+                self.model,
+                self.env_cfg,
+                val={k: _plain(s[k]) for k in ("sr", "cp", "co", "timeout", "ar", "episodes")},
+                episodes=pr["episodes"],
+            )
+        return s
+
+
+def _jsonable(v: Any) -> Any:
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.floating):
+        return float(v)
+    raise TypeError(f"not JSON serialisable: {type(v)}")
+
+
+def _plain(v: Any) -> Any:
+    return json.loads(json.dumps(v, default=_jsonable))

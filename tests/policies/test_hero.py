@@ -1,0 +1,190 @@
+"""The HERO value network, features and one-step lookahead (paper section 5.2, Eq. 1, 7-10)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from heronav.layouts import local_map
+from heronav.policies.hero_net import Candidates, HeroNetConfig, HeroValueNet, SocialChannel
+from heronav.policies.lookahead import (
+    HeroConfig,
+    HeroModel,
+    HeroPolicy,
+    load_checkpoint,
+    save_checkpoint,
+)
+from heronav.sim import EnvConfig, Simulator, crowd_preset, reward
+
+CROWD = crowd_preset(5).replace(action="discrete")
+LAYOUT = EnvConfig(scenario={"layouts": ["procthor/houses_20/house_3"], "n_humans": 6})
+
+
+def _policy(cfg: EnvConfig, hero: HeroConfig | None = None, seed: int = 0) -> HeroPolicy:
+    torch.manual_seed(seed)
+    return HeroPolicy(HeroModel(hero or HeroConfig(), cfg), cfg)
+
+
+def _world(cfg: EnvConfig, n_env: int = 3, steps: int = 3):
+    sim = Simulator(cfg, n_env)
+    st = sim.new_state()
+    rngs = [np.random.default_rng(10 + e) for e in range(n_env)]
+    for e in range(n_env):
+        sim.reset_env(st, e, rngs[e])
+    for _ in range(steps):  # some history
+        st, _ = sim.step(st, np.zeros((n_env, 2)), rngs)
+    return sim, st
+
+
+def test_value_network_shapes_for_126_candidates():
+    cfg = HeroNetConfig()
+    net = HeroValueNet(cfg, map_ch=16, window_m=7.2, sample_m=6.4)
+    b, a, n = 3, 126, 7
+    c = Candidates(
+        robot=torch.randn(b, a, 8),
+        humans=torch.randn(b, a, n, cfg.human_features),
+        node_pos=torch.randn(b, a, n + 1, 2),
+        mask=torch.rand(b, n) < 0.5,
+        offset=torch.randn(b, a, 2) * 0.2,
+        angle=torch.randn(b, a),
+        goal_rel=torch.randn(b, 2),
+        maps=(torch.rand(b, 16, 36, 36) < 0.2).to(torch.uint8),
+    )
+    v, h = net(c, torch.zeros(b, net.hidden_size))
+    assert v.shape == (b, a) and h.shape == (b, a, net.hidden_size)
+    assert torch.isfinite(v).all()
+    # Invisible pedestrians do not change the value.
+    c2 = Candidates(
+        **{**c.__dict__, "humans": torch.where(c.mask[:, None, :, None], c.humans, 9.0)}
+    )
+    assert torch.allclose(net(c2, torch.zeros(b, net.hidden_size))[0], v, atol=1e-6)
+
+
+def test_social_channel_normalised_adjacency_by_hand():
+    pos = torch.tensor([[0.0, 0.0], [1.0, 0.0], [0.0, 2.0], [5.0, 5.0]])
+    mask = torch.tensor([True, True, False])  # the third pedestrian is not visible
+    a = SocialChannel.adjacency(pos, mask)
+    w = np.zeros((4, 4))
+    p = pos.numpy()
+    for i in range(3):
+        for j in range(3):
+            if i != j and (i, j) != (1, 2) and (i, j) != (2, 1):
+                w[i, j] = 1.0 / max(np.linalg.norm(p[i] - p[j]), 0.1)
+    w[2, 0] = w[0, 2] = 0.5  # robot - pedestrian 1 at 2 m
+    w[1, 2] = w[2, 1] = 1.0 / np.sqrt(5.0)
+    w[:, 3] = w[3, :] = 0.0
+    ai = w + np.eye(4)
+    d = ai.sum(1)
+    expect = ai / np.sqrt(d[:, None] * d[None, :])
+    assert np.allclose(a.numpy(), expect, atol=1e-6)
+
+
+class _KnownValue(torch.nn.Module):
+    """V(S') = -(distance to the goal): a value with a known optimum."""
+
+    hidden_size = 4
+
+    def encode(self, c):
+        return None
+
+    def forward(self, c, h, feats=None):
+        b, a = c.angle.shape
+        return -c.robot[..., 0], torch.zeros(b, a, self.hidden_size)
+
+
+@pytest.mark.parametrize("cfg", [CROWD, LAYOUT], ids=["crowd", "layout"])
+def test_lookahead_picks_the_best_action_of_a_known_value(cfg):
+    pol = _policy(cfg)
+    pol.model.value = _KnownValue()
+    sim, st = _world(cfg)
+    o = pol.observe(sim, st)
+    q = pol.q_values(sim, st, o)
+    act = pol.act(sim, st, observed=o)
+    # Independently: exact motion, reward of Eq. 2 against the predicted pedestrians (via the
+    # policy's own sweep), gamma^(dt v_p) times the known value unless terminal.
+    table = pol.table
+    p1 = st.robot_pos[:, None] + table[None] * cfg.dt_s
+    dist = np.linalg.norm(st.robot_goal[:, None] - p1, axis=-1)
+    r, term = pol.rewards(sim, st, o, p1)
+    expect = r + cfg.reward.gamma ** (cfg.dt_s * cfg.robot.v_pref) * np.where(term, 0, -dist)
+    assert np.allclose(q, expect, atol=1e-5)
+    assert np.array_equal(act, np.argmax(expect, axis=1))
+    # No action is rewarded above the alive term -0.005 (t + 1) unless it reaches the goal.
+    alive = reward(st.t + 1, np.full(st.n_env, np.inf), *([np.zeros(st.n_env, bool)] * 3),
+                   cfg.reward, cfg.dt_s)  # fmt: skip
+    assert (
+        r[dist >= cfg.robot.goal_tolerance_m]
+        <= np.repeat(alive, r.shape[1])[(dist >= cfg.robot.goal_tolerance_m).ravel()] + 1e-12
+    ).all()
+
+
+def test_lookahead_reward_sees_a_collision_ahead():
+    pol = _policy(CROWD)
+    sim, st = _world(CROWD, n_env=1, steps=0)
+    st.ped_active[0] = False
+    st.ped_active[0, 0] = True
+    ahead = st.robot_pos[0] + np.array([0.0, 0.75])
+    st.ped_pos[0, 0] = ahead
+    st.ped_hist[0, 0] = ahead  # standing still: predicted to stay
+    o = pol.observe(sim, st)
+    _, p1 = pol.candidates(st, o)
+    r, term = pol.rewards(sim, st, o, p1)
+    fast_up = 1 + 4 * 25 + 6  # speed 1 m/s, heading 6/25 of a turn (86 deg): straight at it
+    assert term[0, fast_up] and r[0, fast_up] == CROWD.reward.collision_human
+    assert not term[0, 0]  # stopping is safe
+
+
+def test_exact_warp_window_is_a_crop_of_the_global_map():
+    cfg = LAYOUT
+    pol = _policy(cfg)
+    sim, st = _world(cfg, n_env=1, steps=0)
+    st.robot_pos[0] += 0.011  # off the 5 cm cell boundaries, where float rounding would decide
+    o = pol.observe(sim, st)
+    lay = sim.layout(int(st.layout[0]))
+    cell, pad = pol.cfg.map_cell_m, pol.cfg.pad_cells
+    m = int(round(cfg.observation.window_m / cell))
+    assert o.window is not None and o.window.shape[-1] == m + 2 * pad
+    for dx in range(-pad, pad + 1):
+        for dy in range(-pad, pad + 1):
+            crop = o.window[0, :, pad + dy : pad + dy + m, pad + dx : pad + dx + m]
+            pose = st.robot_pos[0] + np.array([dx, dy]) * cell
+            ref = local_map(lay, pose, size_m=cfg.observation.window_m, out_cells=m)
+            assert np.array_equal(crop, ref), (dx, dy)
+
+
+def test_recurrent_state_restarts_with_the_episode():
+    pol = _policy(CROWD)
+    sim, st = _world(CROWD, n_env=2, steps=0)
+    pol.act(sim, st)
+    h_first = pol.hidden.clone()
+    st, _ = sim.step(st, np.zeros((2, 2)), [np.random.default_rng(0)] * 2)
+    pol.act(sim, st)
+    assert not torch.allclose(pol.h_in, torch.zeros_like(pol.h_in))
+    sim.reset_env(st, 0, np.random.default_rng(10))
+    sim.reset_env(st, 1, np.random.default_rng(11))
+    pol.act(sim, st)
+    assert torch.equal(pol.h_in, torch.zeros_like(pol.h_in))
+    assert torch.allclose(pol.hidden, h_first, atol=1e-6)
+
+
+def test_checkpoint_round_trip(tmp_path):
+    pol = _policy(LAYOUT, HeroConfig(next_map="learned"))
+    path = tmp_path / "m.pt"
+    save_checkpoint(path, pol.model, LAYOUT, note="x")
+    model, env_cfg, extra = load_checkpoint(path)
+    assert env_cfg == LAYOUT and extra["note"] == "x" and model.map_predictor is not None
+    sim, st = _world(LAYOUT, n_env=2)
+    q0 = _policy(LAYOUT, HeroConfig(next_map="learned")).q_values(sim, st, pol.observe(sim, st))
+    pol2 = HeroPolicy(model, env_cfg)
+    q1, q2 = (
+        pol.q_values(sim, st, pol.observe(sim, st)),
+        pol2.q_values(sim, st, pol2.observe(sim, st)),
+    )
+    assert np.array_equal(q1, q2) and np.array_equal(q0, q1)
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"not a checkpoint")
+    with pytest.raises(ValueError, match="bad.pt"):
+        load_checkpoint(bad)
+    with pytest.raises(FileNotFoundError, match="missing.pt"):
+        load_checkpoint(tmp_path / "missing.pt")
