@@ -108,3 +108,18 @@ def test_workspace_is_clean_between_layouts_of_different_sizes():
     assert np.isinf(ws.cum).all() and (ws.back == -2).all() and (ws.xref == -1).all()
     assert not ws.settled.any()
     assert np.isinf(ws.leaf).all() and np.isinf(ws.bmin).all()
+
+
+@pytest.mark.parametrize("name", [LAYOUTS[0], LAYOUTS[2]])
+def test_distance_field_cutoff_keeps_the_near_values(name):
+    lay = load_layout(name)
+    rng = np.random.default_rng(8)
+    for p in sample_free_points(lay, rng, 4, routing.BODY_RADIUS_M):
+        full = geodesic_distance_field(lay, p)
+        for max_m in (0.0, 2.0, 8.0):
+            cut = geodesic_distance_field(lay, p, max_m=max_m)
+            np.testing.assert_array_equal(cut, np.where(full <= max_m, full, np.inf))
+            with routing.use_skimage_search():
+                np.testing.assert_array_equal(geodesic_distance_field(lay, p, max_m=max_m), cut)
+    with pytest.raises(ValueError, match="max_m"):
+        geodesic_distance_field(lay, p, max_m=-1.0)

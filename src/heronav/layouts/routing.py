@@ -103,9 +103,24 @@ def use_skimage_search() -> Iterator[None]:
 
 @njit(cache=True)
 def _dijkstra(
-    blocked, off, length, start, end, cum, back, xref, leaf, bmin, refs, touched, settled
+    blocked,
+    off,
+    length,
+    start,
+    end,
+    scale,
+    max_cost,
+    cum,
+    back,
+    xref,
+    leaf,
+    bmin,
+    refs,
+    touched,
+    settled,
 ):
-    """Dijkstra from ``start`` on a padded flat grid; stops once ``end`` is settled (``-1``: never).
+    """Dijkstra from ``start`` on a padded flat grid; stops once ``end`` is settled (``-1``: never)
+    or once the cheapest queued cost times ``scale`` exceeds ``max_cost``.
 
     The order of operations is that of ``MCP.find_costs`` for ``MCP_Geometric`` (skimage
     ``_mcp.pyx``): pop the cheapest cell and record its cost, stop if it is the end, else relax
@@ -132,6 +147,10 @@ def _dijkstra(
         Flat neighbour offsets and their lengths, in ``_OFFSETS`` order.
     start, end : int
         Flat padded indices.
+    scale, max_cost : float
+        Cutoff: cells whose cost times ``scale`` exceeds ``max_cost`` are left unsettled. Costs
+        are popped in non-decreasing order, so every cell within the cutoff is settled with the
+        same value as without it (``inf``: no cutoff).
     cum, back, xref : (>= P,) float64, int8, int32
         Workspace, all ``inf``, ``-2`` and ``-1`` on entry: settled cost, index of the offset
         that reached the cell (``-1`` at the start), slot of a queued cell.
@@ -192,6 +211,8 @@ def _dijkstra(
                 if leaf[j] < m:
                     m = leaf[j]
             bmin[b1 // _BLOCK] = m
+        if cumcost * scale > max_cost:
+            break
         cum[index] = cumcost
         settled[index] = 1
         if index == end:
@@ -326,7 +347,13 @@ class _Grid:
     def flat(self, rc: np.ndarray) -> int:
         return int((rc[0] + 1) * self.wp + rc[1] + 1)
 
-    def search(self, start_rc: np.ndarray, end_rc: np.ndarray | None) -> tuple[_Workspace, int]:
+    def search(
+        self,
+        start_rc: np.ndarray,
+        end_rc: np.ndarray | None,
+        scale: float = 1.0,
+        max_cost: float = np.inf,
+    ) -> tuple[_Workspace, int]:
         ws = _WORK.fit(self.closed.shape[0])
         end = -1 if end_rc is None else self.flat(end_rc)
         n = _dijkstra(
@@ -335,6 +362,8 @@ class _Grid:
             _LENGTHS,
             self.flat(start_rc),
             end,
+            float(scale),
+            float(max_cost),
             ws.cum,
             ws.back,
             ws.xref,
@@ -397,20 +426,35 @@ def snap_to_free(layout: Layout, xy: np.ndarray, radius_m: float = BODY_RADIUS_M
 
 
 def geodesic_distance_field(
-    layout: Layout, start_xy: np.ndarray, radius_m: float = BODY_RADIUS_M
+    layout: Layout,
+    start_xy: np.ndarray,
+    radius_m: float = BODY_RADIUS_M,
+    *,
+    max_m: float = np.inf,
 ) -> np.ndarray:
     """Geodesic distance (metres, 8-connected grid) from ``start_xy`` to every cell.
 
+    Args:
+        layout: the layout.
+        start_xy: ``(2,)`` world start (snapped onto the inflated free space).
+        radius_m: body radius the grid is inflated by.
+        max_m: the search stops beyond this distance: farther cells are ``inf``, nearer ones
+            get exactly the values of the full field.
+
     Returns:
-        ``(H, W)`` float64, ``inf`` where unreachable.
+        ``(H, W)`` float64, ``inf`` where unreachable (or farther than ``max_m``).
     """
+    if not max_m >= 0:
+        raise ValueError(f"max_m: {max_m} is not a non-negative distance")
     s = snap_to_free(layout, start_xy, radius_m)
     if _USE_SKIMAGE:
         mcp = _mcp(layout, radius_m)
         costs, _ = mcp.find_costs([tuple(s)])
-        return np.asarray(costs) * layout.resolution_m
+        d = np.asarray(costs) * layout.resolution_m
+        d[d > max_m] = np.inf
+        return d
     grid = _grid(layout, radius_m)
-    ws, n = grid.search(s, None)
+    ws, n = grid.search(s, None, layout.resolution_m, max_m)
     try:
         return _field(ws.cum, grid.h, grid.w, layout.resolution_m)
     finally:

@@ -75,7 +75,8 @@ def sample_start_goal(
     for _ in range(max_tries):
         s = cells[int(rng.integers(len(cells)))]
         start = cell_centres(s, layout.origin_m, layout.resolution_m)
-        dist = geodesic_distance_field(layout, start, radius_m)
+        # cut off at the range: the cells kept have the full field's values
+        dist = geodesic_distance_field(layout, start, radius_m, max_m=max_geodesic_m)
         d = dist[cells[:, 0], cells[:, 1]]
         ok = (d >= min_geodesic_m) & (d <= max_geodesic_m) & np.isfinite(d)
         ok &= lab[cells[:, 0], cells[:, 1]] == lab[s[0], s[1]]
