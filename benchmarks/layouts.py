@@ -1,12 +1,15 @@
 """Layouts performance: load time per layout, local-map time, path-query time.
 
 Run: ``python benchmarks/layouts.py [--all]`` (default: every ProcTHOR house and 30 R2V plans).
-Reference in the same run: a plain numpy one-hot + reshape-max local map (the obvious way).
+Reference in the same run: a plain numpy one-hot + reshape-max local map (the obvious way), and
+path queries with scikit-image's ``MCP_Geometric`` (``use_skimage_search``; the search before the
+compiled replica, same paths).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import time
 
 import numpy as np
@@ -21,6 +24,7 @@ from heronav.layouts import (
 )
 from heronav.layouts.procthor import load_procthor
 from heronav.layouts.r2v import load_r2v
+from heronav.layouts.routing import use_skimage_search
 
 
 def _naive_local_map(lay, pose, _padded={}):  # noqa: B006 (a deliberate cache)
@@ -76,19 +80,24 @@ def main() -> None:
         lay = layouts[name]
         rng = np.random.default_rng(1)
         pairs = [sample_start_goal(lay, rng, 0.3, 2.0) for _ in range(20)]
-        geodesic_path(lay, pairs[0][0], pairs[0][1])  # load the compiled line of sight untimed
-        t = time.perf_counter()
-        for s, g, _ in pairs:
-            geodesic_path(lay, s, g)
-        dt = (time.perf_counter() - t) / len(pairs) * 1e3
-        rng = np.random.default_rng(1)
-        t = time.perf_counter()
-        for _ in range(20):
-            sample_start_goal(lay, rng, 0.3, 2.0)
-        ds = (time.perf_counter() - t) / 20 * 1e3
+        geodesic_path(lay, pairs[0][0], pairs[0][1])  # load the compiled search untimed
+        times = {}
+        for label, ctx in (("skimage", use_skimage_search), ("compiled", contextlib.nullcontext)):
+            with ctx():
+                t = time.perf_counter()
+                for s, g, _ in pairs:
+                    geodesic_path(lay, s, g)
+                dt = (time.perf_counter() - t) / len(pairs) * 1e3
+                rng = np.random.default_rng(1)
+                t = time.perf_counter()
+                for _ in range(20):
+                    sample_start_goal(lay, rng, 0.3, 2.0)
+                times[label] = dt, (time.perf_counter() - t) / 20 * 1e3
+        (dt0, ds0), (dt, ds) = times["skimage"], times["compiled"]
         print(
             f"path query {name:40s} {lay.shape} geodesic_path {dt:6.2f} ms"
-            f"  sample_start_goal {ds:6.2f} ms"
+            f" (skimage MCP {dt0:6.2f}, {dt0 / dt:4.1f}x)"
+            f"  sample_start_goal {ds:6.2f} ms (skimage MCP {ds0:6.2f}, {ds0 / ds:4.1f}x)"
         )
 
 
