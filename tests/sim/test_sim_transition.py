@@ -43,6 +43,22 @@ def test_reward_alive_is_minus_0005_T():
     assert _r(steps=37) == pytest.approx(-0.185)
 
 
+def test_reward_constant_time_penalty_mode():
+    cfg = CFG.replace(time_penalty_mode="constant")
+    args = [np.array([v]) for v in (37, 0.2, False, False, False)]
+    assert reward(*args, cfg, 0.25)[0] == pytest.approx(-0.005 - 0.075)
+    assert reward(np.array([37]), np.array([np.inf]), *args[2:], cfg, 0.25)[0] == -0.005
+    # The compiled transition computes the same alive reward in both modes.
+    for mode, expect in (("elapsed", -0.005), ("constant", -0.005)):
+        env = crowd_preset(0).replace(reward={"time_penalty_mode": mode})
+        sim = Simulator(env, 1)
+        st = sim.new_state()
+        sim.reset_env(st, 0, np.random.default_rng(0))
+        for k in range(1, 4):
+            st, ev = sim.step(st, np.zeros((1, 2)))
+            assert ev.reward[0] == pytest.approx(expect * (k if mode == "elapsed" else 1))
+
+
 def test_reward_discomfort_term_adds_alpha_dmin_minus_ddis_dt():
     # d_min 0.2 < d_dis 0.5: alpha (0.2 - 0.5) 0.25 = -0.075, plus -0.005 T.
     assert _r(steps=4, d_min=0.2) == pytest.approx(-0.02 - 0.075)

@@ -80,9 +80,11 @@ def _policy(args: argparse.Namespace, cfg: EnvConfig):
 
         path = args.checkpoint or shipped_checkpoint(cfg.scenario.kind, args.variant)
         model, trained_cfg, _ = load_checkpoint(path)
-        # The env of the evaluation, with the observation leaves the model was trained on.
+        # The evaluation's env, with the observation leaves the model was trained on; the
+        # policy's lookahead keeps the reward it was trained with (the table's AR uses the
+        # env's reward, the same for every method).
         cfg = cfg.replace(observation=trained_cfg.observation)
-        return HeroPolicy(model, cfg), cfg
+        return HeroPolicy(model, cfg.replace(reward=trained_cfg.reward)), cfg
     from heronav.policies import make_policy
 
     return make_policy(args.policy, responsibility=args.responsibility), cfg

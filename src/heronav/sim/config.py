@@ -184,6 +184,11 @@ class RewardConfig(ConfigBase):
     """Reward for a collision with an obstacle."""
     time_penalty: float = _f(0.005, 0.0)
     """Per-step penalty factor: ``-time_penalty * T`` while alive, T = steps elapsed (1, 2, ...)."""
+    time_penalty_mode: Literal["elapsed", "constant"] = "elapsed"
+    """``elapsed``: the alive term is ``-time_penalty * T`` at every step (Eq. 2 as written,
+    DESIGN.md); ``constant``: ``-time_penalty`` at every step, so ``-time_penalty * T`` is what
+    ``T`` steps cost in all (docs/decisions.md "Time penalty": under ``elapsed`` an early
+    collision is worth more than a late success, and RL learns to collide)."""
     discomfort_weight: float = _f(1.0, 0.0)
     """alpha of the discomfort term ``alpha (d_min - d_dis) dt``."""
     discomfort_dist_m: float = _f(0.5, 0.0)

@@ -21,8 +21,8 @@ from heronav.sim.config import EnvConfig
 # Layout of the float parameter vector of the kernels.
 P_DT, P_ARRIVAL, P_V_PREF, P_GOAL_TOL, P_MAX_STEPS = 0, 1, 2, 3, 4
 P_TIME_PEN, P_DIS_W, P_DIS_D, P_R_GOAL, P_R_HUMAN, P_R_OBST = 5, 6, 7, 8, 9, 10
-P_UNICYCLE, P_NEW_GOALS = 11, 12
-N_PARAMS = 13
+P_UNICYCLE, P_NEW_GOALS, P_TIME_ELAPSED = 11, 12, 13
+N_PARAMS = 14
 
 # Rows of the float, int and bool event arrays written by :func:`after_crowd`.
 F_REWARD, F_D_MIN, F_D_OBST, F_D_GOAL, F_T_HIT, F_PATH, F_T_OBST = range(7)
@@ -47,6 +47,7 @@ def kernel_params(cfg: EnvConfig) -> np.ndarray:
     p[P_R_OBST] = rw.collision_obstacle
     p[P_UNICYCLE] = cfg.robot.kinematics == "unicycle"
     p[P_NEW_GOALS] = cfg.crowd.new_goal_on_arrival
+    p[P_TIME_ELAPSED] = rw.time_penalty_mode == "elapsed"
     return p
 
 
@@ -228,7 +229,7 @@ def after_crowd(
         else:
             ev_i[I_OUTCOME, e] = 4 if trunc else 0
             # Eq. 2 alive terms, as heronav.sim.reward.reward computes them.
-            r = -par[P_TIME_PEN] * float(t[e])
+            r = -par[P_TIME_PEN] * (float(t[e]) if par[P_TIME_ELAPSED] != 0.0 else 1.0)
             d = ev_f[F_D_MIN, e]
             if d < par[P_DIS_D]:
                 r = r + par[P_DIS_W] * (d - par[P_DIS_D]) * dt
