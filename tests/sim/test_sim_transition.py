@@ -224,3 +224,19 @@ def test_config_yaml_round_trip_and_validation():
         EnvConfig.from_dict({"robot": {"radius": 0.3}})
     with pytest.raises(ConfigError, match="n_humans"):
         EnvConfig().replace(scenario={"n_humans": 30})
+
+
+def test_small_layout_holds_as_many_pedestrians_as_fit():
+    # 12.9 m2 of free floor: 10 pedestrians with the spawn separation do not always fit.
+    cfg = EnvConfig(scenario={"layouts": ["r2v/84fddc3b9e2acb4f43d450f23c99"], "n_humans": 10})
+    sim = Simulator(cfg, 1)
+    st = sim.new_state()
+    counts = []
+    for seed in range(2_000_042, 2_000_050):
+        sim.reset_env(st, 0, np.random.default_rng(seed))
+        n = int(st.ped_active[0].sum())
+        counts.append(n)
+        p = st.ped_pos[0, :n]
+        gaps = np.linalg.norm(p[:, None] - p[None], axis=-1) + np.eye(n) * 9
+        assert gaps.min() >= 2 * cfg.crowd.radius_m + cfg.scenario.spawn_separation_m - 1e-9
+    assert min(counts) < 10 and max(counts) == 10

@@ -21,8 +21,9 @@ def reward(
     * collision with a human: ``collision_human`` (-0.5); else with an obstacle:
       ``collision_obstacle`` (-0.25); else reached the goal: ``goal`` (+5);
     * otherwise (alive): ``-time_penalty * T`` with ``T = steps`` (steps elapsed, counting this
-      one; ``-time_penalty`` with ``time_penalty_mode="constant"``), plus ``alpha (d_min - d_dis) dt`` when ``d_min < d_dis`` (d_min: the smallest
-      surface distance to a pedestrian during the step, dt in seconds as CrowdNav).
+      one; ``-time_penalty`` with ``time_penalty_mode="constant"``), plus
+      ``alpha (d_min - d_dis) dt`` when ``d_min < d_dis`` (d_min: the smallest surface distance
+      to a pedestrian during the step, dt in seconds as CrowdNav).
     """
     d = np.asarray(d_min, dtype=np.float64)
     t = np.asarray(steps, dtype=np.float64)

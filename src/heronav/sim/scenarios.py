@@ -135,7 +135,9 @@ def layout_episode(
     """Robot start and goal (free space, geodesic distance in range) and pedestrians.
 
     Pedestrians start at free points at least ``r_i + r_j + separation`` from the robot's start
-    and goal and from each other, each with a sampled goal and its geodesic route.
+    and goal and from each other, each with a sampled goal and its geodesic route. Where 200
+    rounds of sampling cannot place ``n_humans`` (a small apartment), the episode has as many
+    as were placed.
 
     Returns:
         ``(robot_start, robot_goal, ped_starts (n, 2), routes)``, ``routes[i] = (wp, dwell)``.
@@ -156,9 +158,9 @@ def layout_episode(
     while len(peds) < n_humans:
         tries += 1
         if tries > 200:
-            raise ValueError(
-                f"{layout.name}: cannot place {n_humans} pedestrians with the spawn separation"
-            )
+            # A layout too small for the crowd holds as many as fit (docs/env.md); the episode
+            # row records the crowd size it had.
+            break
         for p in sample_free_points(layout, rng, 4 * n_humans, cfg.crowd.radius_m):
             if len(peds) == n_humans:
                 break
@@ -167,6 +169,6 @@ def layout_episode(
             if peds and np.min(np.linalg.norm(np.asarray(peds) - p, axis=1)) < lim_h:
                 continue
             peds.append(p)
-    ped = np.asarray(peds, dtype=np.float64).reshape(n_humans, 2)
+    ped = np.asarray(peds, dtype=np.float64).reshape(len(peds), 2)
     routes = [layout_pedestrian_goal(layout, rng, p, cfg) for p in ped]
     return start, goal, ped, routes

@@ -257,6 +257,7 @@ class Simulator:
                     )
             state.layout[e] = li
             start, goal, pos, routes = layout_episode(self.layout(li), rng, cfg, n)
+            n = len(pos)
             d = goal - start
             theta = float(np.arctan2(d[1], d[0]))
         state.robot_pos[e] = start
