@@ -2,6 +2,7 @@
 # circle who ignore the robot, classic ORCA humans. `heronav train --config configs/hero-l-crowd.yaml`
 env:
   action: discrete
+  reward: {time_penalty_mode: constant}  # docs/decisions.md "Time penalty"
   crowd: {nash: false, new_goal_on_arrival: false}
   scenario: {kind: crowd, crowd_rule: circle_crossing, n_humans: 5, max_humans: 20}
   observation: {local_map: false}
@@ -11,18 +12,20 @@ hero:
 il:
   episodes: 1000
   updates: 2000
+  responsibility: 0.5
+  successful_only: false
   lr: 0.001
 rl:
   episodes: 4000
   n_env: 16
   lr: 0.00025
   batch_size: 64
-  updates_per_step: 0.2
+  updates_per_step: 0.25
   target_every: 200
-  epsilon_start: 0.5
-  epsilon_end: 0.1
-  epsilon_episodes: 2000
-  buffer: 50000
+  epsilon_start: 0.1
+  epsilon_end: 0.02
+  epsilon_episodes: 1000
+  buffer: 200000
   val_every: 500
   val_episodes: 200
 seed: 0

@@ -72,6 +72,11 @@ def register(subparsers: Any) -> None:
     r.add_argument("--fps", type=int, default=4)
     r.set_defaults(func=run_render)
 
+    d = subparsers.add_parser("demo", help="shipped models and baselines on the crowd test seeds")
+    d.add_argument("--episodes", type=int, default=100)
+    d.add_argument("--out", default="demo", help="directory for the recorded HERO episode")
+    d.set_defaults(func=run_demo)
+
 
 def _policy(args: argparse.Namespace, cfg: EnvConfig):
     """The policy and the env config to run it in (a HERO model keeps its observation)."""
@@ -126,22 +131,49 @@ def _clean(v: Any) -> Any:
 def run_render(args: argparse.Namespace) -> int:
     """Record one test episode of the policy: the animation and a Fig. 1 style figure."""
     from heronav.bench.seeds import episode_seeds
+
+    pol, cfg = _policy(args, _config(args))
+    seed = episode_seeds("test", 1, args.seed)[0]
+    print(_render(pol, cfg, seed, args.out, args.fps, args.policy))
+    return 0
+
+
+def _render(pol: Any, cfg: EnvConfig, seed: int, out: str | Path, fps: int, name: str) -> str:
     from heronav.envs import HeroNavEnv
     from heronav.envs.render import record, run_episode, trajectory_figure
     from heronav.sim import OUTCOMES
 
-    pol, cfg = _policy(args, _config(args))
     env = HeroNavEnv(cfg, render_mode="rgb_array")
-    seed = episode_seeds("test", 1, args.seed)[0]
     states, infos = run_episode(
         env, lambda env, obs: pol.actions(env.sim, env.state)[0].astype(np.float32), seed=seed
     )
-    out = record(env.sim, states, infos, args.out, fps=args.fps)
+    path = record(env.sim, states, infos, out, fps=fps)
+    outcome = OUTCOMES[int(infos[-1]["outcome"])]
     fig = trajectory_figure(
-        env.sim,
-        states,
-        out.with_suffix(".png"),
-        title=f"{args.policy}, seed {seed}: {OUTCOMES[int(infos[-1]['outcome'])]}",
+        env.sim, states, path.with_suffix(".png"), title=f"{name}, seed {seed}: {outcome}"
     )
-    print(f"wrote {out} and {fig} ({len(states) - 1} steps, {OUTCOMES[int(infos[-1]['outcome'])]})")
+    return f"wrote {path} and {fig} ({len(states) - 1} steps, {outcome})"
+
+
+def run_demo(args: argparse.Namespace) -> int:
+    """The main job on the shipped defaults: ORCA*, the geodesic planner and the shipped HERO
+    model on CrowdNav's crowd test episodes, one table each, and a recorded HERO episode."""
+    from heronav.bench import evaluate, format_table, summarize
+    from heronav.bench.seeds import episode_seeds
+    from heronav.policies import make_policy
+    from heronav.policies.lookahead import HeroPolicy, load_checkpoint, shipped_checkpoint
+
+    cfg = crowd_preset(5).replace(action="continuous")
+    seeds = episode_seeds("test", args.episodes)
+    model, trained, _ = load_checkpoint(shipped_checkpoint("crowd", "l"))
+    hero = HeroPolicy(model, cfg.replace(reward=trained.reward))
+    out = Path(args.out)
+    for name, pol in (
+        ("ORCA*", make_policy("orca")),
+        ("planner", make_policy("planner")),
+        ("HERO-l", hero),
+    ):
+        rows = evaluate(pol, cfg, seeds, n_env=16, progress=True)
+        print(format_table(summarize(rows), f"{name} / crowd / 5 humans / test seeds"))
+    print(_render(hero, cfg, seeds[0], out / "hero-crowd.gif", 4, "HERO-l"))
     return 0

@@ -59,6 +59,10 @@ class HeroConfig(ConfigBase):
     network; its features are sampled on a square of the same side."""
     predictor: str = "sim"
     """Shipped STGCN weights (or a ``.pt`` path) for the pedestrian futures."""
+    timeout_terminal: bool = True
+    """The value sees the elapsed time, so the step limit is part of its task: a step that
+    reaches it takes no bootstrap, in the lookahead and in the TD targets (docs/decisions.md
+    "Timeouts")."""
 
 
 class HeroModel(nn.Module):
@@ -243,7 +247,8 @@ class HeroPolicy:
         self, sim: Simulator, state: WorldState, o: Observed, p1: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """Eq. 2 reward and terminal flag ``(E, A)`` of each action, against the predicted
-        pedestrians (visible ones) and the layout's obstacle segments (swept discs)."""
+        pedestrians (visible ones) and the layout's obstacle segments (swept discs); with
+        ``timeout_terminal`` the last step of the episode is terminal too."""
         cfg = self.env_cfg
         e, a = p1.shape[:2]
         n = o.futures.shape[1]
@@ -280,7 +285,10 @@ class HeroPolicy:
         goal = (goal < cfg.robot.goal_tolerance_m) & ~col_h & ~col_o
         steps = np.repeat(state.t + 1, a)
         r = reward(steps, d_min, col_h, col_o, goal, cfg.reward, cfg.dt_s)
-        return r.reshape(e, a), (col_h | col_o | goal).reshape(e, a)
+        term = col_h | col_o | goal
+        if self.cfg.timeout_terminal:
+            term |= steps >= cfg.max_steps
+        return r.reshape(e, a), term.reshape(e, a)
 
     @torch.inference_mode()
     def advance(self, state: WorldState, o: Observed) -> tuple[torch.Tensor, list | None]:

@@ -20,7 +20,11 @@ class ILConfig(ConfigBase):
     """``orca`` (ORCA*, open crowds), ``planner`` (geodesic waypoints + ORCA, layouts);
     ``auto`` picks by scenario."""
     responsibility: float = _f(1.0, 0.0, 1.0)
-    """The expert's ORCA share toward pedestrians (1: they ignore the robot)."""
+    """The expert's ORCA share toward pedestrians (1: ORCA*, they ignore the robot; 0.5:
+    CrowdNav's ORCA robot)."""
+    successful_only: bool = False
+    """Fit the value to the returns of the demonstrations that reached the goal only
+    (docs/decisions.md "Imitation"); all of them stay in the replay memory for RL."""
     updates: int = _f(2000, 0)
     """Gradient steps on the demonstrations."""
     lr: float = _f(1e-3, 0.0)

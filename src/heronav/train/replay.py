@@ -5,7 +5,8 @@ Each record is one observed state: the value network's raw inputs (a
 GRU state entering it, and, when the robot acted from it, the reward, whether the step was
 terminal and the index of the next state's record. Storing states once (not ``(s, s')``
 pairs) halves the memory; a ring buffer with per-slot generations detects a next state that
-was overwritten. Also kept: the Monte Carlo return of the state (imitation targets).
+was overwritten. Also kept: the Monte Carlo return of the state and whether its episode succeeded
+(imitation targets).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import torch
 from heronav.policies.hero_net import ROBOT_FEATURES, Candidates
 
 _FIELDS = ("robot", "humans", "node_pos", "mask", "angle", "goal_rel", "h_in")
-_TRANSITION = ("reward", "terminal", "nxt", "nxt_gen", "ret", "has_tr", "gen")
+_TRANSITION = ("reward", "terminal", "nxt", "nxt_gen", "ret", "success", "has_tr", "gen")
 
 
 class ReplayBuffer:
@@ -63,6 +64,7 @@ class ReplayBuffer:
         self.nxt = np.full(c, -1, np.int64)
         self.nxt_gen = np.zeros(c, np.int64)
         self.ret = np.zeros(c, np.float32)
+        self.success = np.zeros(c, bool)
         self.has_tr = np.zeros(c, bool)
         self.gen = np.full(c, -1, np.int64)
         self.count = 0
@@ -93,6 +95,7 @@ class ReplayBuffer:
         self.has_tr[i] = False
         self.nxt[i] = -1
         self.ret[i] = 0.0
+        self.success[i] = False
         self.gen[i] = self.count
         self.count += 1
         return i
@@ -108,11 +111,14 @@ class ReplayBuffer:
         self.nxt[i] = j
         self.nxt_gen[i] = self.gen[j]
 
-    def valid(self, need_next: bool) -> np.ndarray:
+    def valid(self, need_next: bool, successful: bool = False) -> np.ndarray:
         """Slots usable for training: with a transition and, for TD targets of non-terminal
-        steps, a next state that is still stored."""
+        steps, a next state that is still stored; ``successful``: of episodes that reached
+        the goal only."""
         n = len(self)
         ok = self.has_tr[:n].copy()
+        if successful:
+            ok &= self.success[:n]
         if need_next:
             nxt = self.nxt[:n]
             live = (nxt >= 0) & (self.gen[np.maximum(nxt, 0)] == self.nxt_gen[:n])

@@ -6,7 +6,7 @@
 2. **RL**: collection rounds on the batched simulator, one episode per env and round, the
    policy's one-step lookahead choosing actions epsilon-greedily over the action set; after each
    round, gradient steps on TD targets ``r + gamma^(dt v_p) V_target(s')`` (no bootstrap on
-   terminal steps; a timeout bootstraps, it is a truncation), Adam, a target network copied
+   terminal steps, nor on the last step with ``timeout_terminal``), Adam, a target network copied
    every ``target_every`` steps; validation on fixed validation seeds, the best checkpoint kept.
 
 Runs resume: everything a run depends on (networks, optimiser, replay memory, generator state,
@@ -162,14 +162,16 @@ class Trainer:
                 recs[e].append(j)
             params = np.where(running[:, None], params, 0.0)
             st, ev = sim.step(st, params, rngs, inplace=True)
+            timeout_terminal = self.cfg.hero.timeout_terminal
             for e in np.flatnonzero(running):
                 steps += 1
-                buf.set_transition(prev[e], float(ev.reward[e]), bool(ev.terminated[e]))
+                end = bool(ev.terminated[e]) or (timeout_terminal and bool(ev.truncated[e]))
+                buf.set_transition(prev[e], float(ev.reward[e]), end)
                 rews[e].append(float(ev.reward[e]))
                 if ev.terminated[e] or ev.truncated[e]:
                     running[e] = False
                     outcome[e] = ev.outcome[e]
-                    if not ev.terminated[e]:
+                    if not end:  # a bootstrapped timeout needs the state after it
                         pending.append(e)
         g = pol.gamma_step
         disc = []
@@ -178,6 +180,7 @@ class Trainer:
             for j, r in zip(reversed(recs[e]), reversed(rews[e]), strict=True):
                 ret = r + g * ret
                 buf.ret[j] = ret
+                buf.success[j] = OUTCOMES[int(outcome[e])] == "success"
             disc.append(ret)
         names = [OUTCOMES[int(c)] for c in outcome[:k]]
         return {
@@ -206,7 +209,9 @@ class Trainer:
     def update(self, phase: str) -> float:
         """One gradient step; returns the loss."""
         buf, b = self.buffer, self.cfg.rl.batch_size
-        pool = buf.valid(need_next=phase == "rl")
+        pool = buf.valid(
+            need_next=phase == "rl", successful=phase == "il" and self.cfg.il.successful_only
+        )
         if pool.size == 0:
             return float("nan")
         idx = self.rng.choice(pool, size=min(b, pool.size), replace=pool.size < b)

@@ -1,0 +1,31 @@
+# HERO-g in furnished layouts (paper Table 1 "Ours-g"), the cumulative map: 10 pedestrians with the Nash split,
+# training layouts only (validation on the validation layouts, tests on the test layouts).
+# `heronav train --config configs/hero-g-env.yaml`
+env:
+  action: discrete
+  reward: {time_penalty_mode: constant}  # docs/decisions.md "Time penalty"
+  scenario: {kind: crowd+env, split: train, n_humans: 10, max_humans: 20}
+  observation: {local_map: false, cumulative_map: true}
+hero:
+  map_source: cumulative
+  next_map: exact
+il:
+  episodes: 1000
+  expert: planner
+  updates: 2000
+  lr: 0.001
+rl:
+  episodes: 3000
+  n_env: 16
+  lr: 0.00025
+  batch_size: 64
+  updates_per_step: 0.25
+  target_every: 200
+  epsilon_start: 0.3
+  epsilon_end: 0.05
+  epsilon_episodes: 1500
+  buffer: 50000
+  val_every: 500
+  val_episodes: 200
+seed: 0
+threads: 1
