@@ -21,6 +21,7 @@ rl:
   lr: 0.00025
   batch_size: 64
   updates_per_step: 0.25
+  n_step: 8
   target_every: 200
   epsilon_start: 0.1
   epsilon_end: 0.02

@@ -10,8 +10,9 @@ hero:
   map_source: local
   next_map: exact
 il:
-  episodes: 1000
+  episodes: 2000
   expert: planner
+  successful_only: true  # the planner succeeds in about 0.09 of them (docs/env.md)
   updates: 2000
   lr: 0.001
 rl:
@@ -20,11 +21,12 @@ rl:
   lr: 0.00025
   batch_size: 64
   updates_per_step: 0.25
+  n_step: 8
   target_every: 200
-  epsilon_start: 0.3
-  epsilon_end: 0.05
-  epsilon_episodes: 1500
-  buffer: 50000
+  epsilon_start: 0.1
+  epsilon_end: 0.02
+  epsilon_episodes: 1000
+  buffer: 150000
   val_every: 500
   val_episodes: 200
 seed: 0

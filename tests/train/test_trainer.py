@@ -38,17 +38,14 @@ def _cfg(**rl) -> TrainConfig:
     )
 
 
-def _td_loss(tr: Trainer, target) -> float:
+def _td_loss(tr: Trainer, target) -> float:  # n-step targets, as Trainer.update
     idx = tr.buffer.valid(need_next=True)
     c, h, _ = tr._inputs(tr.model, idx)
-    term = tr.buffer.terminal[idx]
-    c2, h2, _ = tr._inputs(target, np.where(term, idx, tr.buffer.nxt[idx]))
+    c2, h2, _ = tr._inputs(target, tr.buffer.n_idx[idx])
     with torch.no_grad():
         v = tr.model.value(c, h)[0][:, 0]
         v2 = target.value(c2, h2)[0][:, 0]
-    y = torch.from_numpy(tr.buffer.reward[idx]) + tr.policy.gamma_step * torch.where(
-        torch.from_numpy(term), 0.0, v2
-    )
+    y = torch.from_numpy(tr.buffer.n_ret[idx]) + torch.from_numpy(tr.buffer.n_disc[idx]) * v2
     return float(((v - y) ** 2).mean())
 
 
@@ -67,8 +64,8 @@ def test_td_updates_lower_the_td_loss(tmp_path):
     assert after < 0.7 * before, (before, after)
 
 
-def test_imitation_records_discounted_returns(tmp_path):
-    tr = Trainer(_cfg(), tmp_path)
+def test_imitation_records_discounted_and_n_step_returns(tmp_path):
+    tr = Trainer(_cfg(n_step=3), tmp_path)
     from heronav.policies import make_policy
 
     stats = tr.collect(tr._seeds("il", 0, 4), epsilon=0.0, expert=make_policy("orca"))
@@ -87,6 +84,15 @@ def test_imitation_records_discounted_returns(tmp_path):
         for j in reversed(chain):
             ret = buf.reward[j] + g * ret
             assert buf.ret[j] == pytest.approx(ret, rel=1e-5, abs=1e-6)
+        # n = 3: three rewards, then g^3 V(record three steps on), none past the episode's end.
+        for i, j in enumerate(chain):
+            k = min(3, len(chain) - i)
+            expect = sum(g**m * buf.reward[chain[i + m]] for m in range(k))
+            assert buf.n_ret[j] == pytest.approx(expect, rel=1e-5, abs=1e-6)
+            if i + 3 < len(chain):
+                assert buf.n_idx[j] == chain[i + 3] and buf.n_disc[j] == pytest.approx(g**3)
+            else:  # the episode ended (20-step limit terminal): no bootstrap
+                assert buf.n_disc[j] == 0.0
 
 
 def test_checkpoint_resumes_to_the_same_next_step(tmp_path):

@@ -45,6 +45,9 @@ class RLConfig(ConfigBase):
     """Records per gradient step."""
     updates_per_step: float = _f(0.25, 0.0)
     """Gradient steps per collected env step."""
+    n_step: int = _f(1, 1)
+    """TD targets over this many steps (1: CrowdNav's one-step target); the reward of the
+    goal then reaches the start of an episode in fewer target-network copies."""
     target_every: int = _f(250, 1)
     """Copy the network to the target network every this many gradient steps."""
     epsilon_start: float = _f(0.5, 0.0, 1.0)

@@ -19,7 +19,10 @@ import torch
 from heronav.policies.hero_net import ROBOT_FEATURES, Candidates
 
 _FIELDS = ("robot", "humans", "node_pos", "mask", "angle", "goal_rel", "h_in")
-_TRANSITION = ("reward", "terminal", "nxt", "nxt_gen", "ret", "success", "has_tr", "gen")
+_TRANSITION = (
+    "reward", "terminal", "nxt", "nxt_gen", "ret", "success", "has_tr", "gen",
+    "n_ret", "n_disc", "n_idx", "n_gen",
+)  # fmt: skip
 
 
 class ReplayBuffer:
@@ -67,6 +70,11 @@ class ReplayBuffer:
         self.success = np.zeros(c, bool)
         self.has_tr = np.zeros(c, bool)
         self.gen = np.full(c, -1, np.int64)
+        # n-step targets: n_ret + n_disc V(record n_idx), n_disc = 0 where the episode ended.
+        self.n_ret = np.zeros(c, np.float32)
+        self.n_disc = np.zeros(c, np.float32)
+        self.n_idx = np.full(c, -1, np.int64)
+        self.n_gen = np.zeros(c, np.int64)
         self.count = 0
         """Records ever added (the generation of the next one)."""
 
@@ -111,6 +119,23 @@ class ReplayBuffer:
         self.nxt[i] = j
         self.nxt_gen[i] = self.gen[j]
 
+    def set_n_step(
+        self, chain: list[int], rewards: list[float], after: int, n: int, g: float
+    ) -> None:
+        """n-step targets of one episode's records ``chain`` (in order) with their rewards;
+        ``after``: the record of the state after the last step (-1: the episode ended there)."""
+        m = len(chain)
+        for i in range(m):
+            k = min(n, m - i)
+            ret = 0.0
+            for j in range(k - 1, -1, -1):
+                ret = rewards[i + j] + g * ret
+            j = chain[i + k] if i + k < m else after
+            self.n_ret[chain[i]] = ret
+            self.n_disc[chain[i]] = g**k if j >= 0 else 0.0
+            self.n_idx[chain[i]] = max(j, 0)
+            self.n_gen[chain[i]] = self.gen[j] if j >= 0 else -1
+
     def valid(self, need_next: bool, successful: bool = False) -> np.ndarray:
         """Slots usable for training: with a transition and, for TD targets of non-terminal
         steps, a next state that is still stored; ``successful``: of episodes that reached
@@ -120,9 +145,8 @@ class ReplayBuffer:
         if successful:
             ok &= self.success[:n]
         if need_next:
-            nxt = self.nxt[:n]
-            live = (nxt >= 0) & (self.gen[np.maximum(nxt, 0)] == self.nxt_gen[:n])
-            ok &= self.terminal[:n] | live
+            live = self.gen[self.n_idx[:n]] == self.n_gen[:n]
+            ok &= (self.n_disc[:n] == 0.0) | live
         return np.flatnonzero(ok)
 
     def candidates(self, idx: np.ndarray) -> tuple[Candidates, torch.Tensor]:

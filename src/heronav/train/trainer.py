@@ -5,7 +5,8 @@
    ``G_t = r_t + gamma^(dt v_p) G_{t+1}``.
 2. **RL**: collection rounds on the batched simulator, one episode per env and round, the
    policy's one-step lookahead choosing actions epsilon-greedily over the action set; after each
-   round, gradient steps on TD targets ``r + gamma^(dt v_p) V_target(s')`` (no bootstrap on
+   round, gradient steps on n-step TD targets
+   ``sum_k<n g^k r_{t+k} + g^n V_target(s_{t+n})``, ``g = gamma^(dt v_p)`` (no bootstrap on
    terminal steps, nor on the last step with ``timeout_terminal``), Adam, a target network copied
    every ``target_every`` steps; validation on fixed validation seeds, the best checkpoint kept.
 
@@ -136,6 +137,7 @@ class Trainer:
         rews: list[list[float]] = [[] for _ in range(ne)]
         outcome = np.zeros(ne, dtype=np.int64)
         pending: list[int] = []
+        after = np.full(ne, -1)
         table = pol.table
         rb = self.env_cfg.robot
         steps = 0
@@ -150,7 +152,8 @@ class Trainer:
                 params = continuous_to_params(cont, rb.v_pref, rb.kinematics, rb.rotation_max_rad)
             h_in = pol.h_in
             for e in pending:
-                buf.link(prev[e], buf.add(o.current, e, h_in, o.window))
+                after[e] = buf.add(o.current, e, h_in, o.window)
+                buf.link(prev[e], after[e])
             pending = []
             if not running.any():
                 break
@@ -176,6 +179,7 @@ class Trainer:
         g = pol.gamma_step
         disc = []
         for e in range(k):
+            buf.set_n_step(recs[e], rews[e], int(after[e]), self.cfg.rl.n_step, g)
             ret = 0.0
             for j, r in zip(reversed(recs[e]), reversed(rews[e]), strict=True):
                 ret = r + g * ret
@@ -220,14 +224,11 @@ class Trainer:
         if phase == "il":
             y = torch.from_numpy(buf.ret[idx])
         else:
-            term = buf.terminal[idx]
-            nxt = np.where(term, idx, buf.nxt[idx])
+            disc = torch.from_numpy(buf.n_disc[idx])
             with torch.no_grad():
-                c2, h2, _ = self._inputs(self.target, nxt)
+                c2, h2, _ = self._inputs(self.target, buf.n_idx[idx])
                 v2 = self.target.value(c2, h2)[0][:, 0]
-            y = torch.from_numpy(buf.reward[idx]) + self.policy.gamma_step * torch.where(
-                torch.from_numpy(term), 0.0, v2
-            )
+            y = torch.from_numpy(buf.n_ret[idx]) + disc * v2
         loss = F.mse_loss(v, y)
         total = loss if map_loss is None else loss + map_loss
         self.opt.zero_grad(set_to_none=True)
