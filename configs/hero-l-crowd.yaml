@@ -11,12 +11,12 @@ hero:
   next_map: exact
 il:
   episodes: 1000
-  updates: 2000
+  updates: 3000
   responsibility: 0.5
   successful_only: false
   lr: 0.001
 rl:
-  episodes: 4000
+  episodes: 3000
   n_env: 16
   lr: 0.00025
   batch_size: 64

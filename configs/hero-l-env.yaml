@@ -13,10 +13,10 @@ il:
   episodes: 2000
   expert: planner
   successful_only: true  # the planner succeeds in about 0.09 of them (docs/env.md)
-  updates: 2000
+  updates: 3000
   lr: 0.001
 rl:
-  episodes: 3000
+  episodes: 2000
   n_env: 16
   lr: 0.00025
   batch_size: 64

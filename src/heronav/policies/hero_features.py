@@ -12,6 +12,8 @@ node is ``[p_{t+1}, ..., p_{t+K+1}]``, all predicted from the histories at ``t``
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import torch
 
@@ -58,8 +60,15 @@ def node_inputs(
     robot_radius: float,
     v_pref: float,
     human_radius: float,
+    motion: bool = False,
 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
     """Robot and pedestrian node inputs of ``A`` robot poses per env.
+
+    ``motion``: the robot node shows its velocity and heading (unicycle kinematics, where the
+    heading limits the next action); otherwise those entries are zero and one (holonomic: they
+    do not constrain the next action, and through them a value fitted to demonstrations
+    rewards the demonstrator's choice of velocity instead of where it leads; docs/decisions.md
+    "State and frames").
 
     Args:
         pos, vel: ``[E, A, 2]`` robot position and velocity (world).
@@ -77,6 +86,9 @@ def node_inputs(
     dist = torch.linalg.vector_norm(d, dim=-1, keepdim=True)
     vg = rotate(vel, angle)
     rel_heading = theta - angle
+    if not motion:
+        vg = torch.zeros_like(vg)
+        rel_heading = torch.zeros_like(rel_heading)
     ones = torch.ones_like(dist)
     robot = torch.cat(
         (
@@ -117,7 +129,7 @@ def make_candidates(
     mask: torch.Tensor,
     center: torch.Tensor,
     maps: torch.Tensor | None,
-    **radii: float,
+    **radii: Any,
 ) -> Candidates:
     """:class:`Candidates` of ``A`` poses per env, the map window centred at ``center [E, 2]``."""
     robot, humans, node_pos, angle = node_inputs(pos, vel, theta, t_frac, goal, traj, mask, **radii)

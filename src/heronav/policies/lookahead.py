@@ -178,12 +178,13 @@ class HeroPolicy:
         )
         return Observed(cur, futures, window, net_maps)
 
-    def _radii(self) -> dict[str, float]:
+    def _radii(self) -> dict[str, Any]:
         c = self.env_cfg
         return {
             "robot_radius": c.robot.radius_m,
             "v_pref": c.robot.v_pref,
             "human_radius": c.crowd.radius_m,
+            "motion": c.robot.kinematics == "unicycle",
         }
 
     def _maps(
