@@ -175,9 +175,10 @@ class ReplayBuffer:
     def save(self, path: str | Path) -> None:
         """Write the buffer (``.npz``, uncompressed) atomically."""
         path = Path(path)
-        arrays = {k: getattr(self, k) for k in (*_FIELDS, *_TRANSITION)}
+        n = len(self)  # the filled slots only
+        arrays = {k: getattr(self, k)[:n] for k in (*_FIELDS, *_TRANSITION)}
         if self.maps is not None:
-            arrays["maps"] = self.maps
+            arrays["maps"] = self.maps[:n]
         arrays["count"] = np.array(self.count)
         tmp = path.with_name(path.name + ".tmp.npz")
         np.savez(tmp, **arrays)
@@ -186,11 +187,13 @@ class ReplayBuffer:
     def load(self, path: str | Path) -> None:
         """Restore a buffer written by :meth:`save` (same shapes)."""
         with np.load(path) as z:
+            count = int(z["count"])
+            n = min(count, self.capacity)
             for k in (*_FIELDS, *_TRANSITION, *(("maps",) if self.maps is not None else ())):
-                if z[k].shape != getattr(self, k).shape:
+                want = (n, *getattr(self, k).shape[1:])
+                if z[k].shape != want:
                     raise ValueError(
-                        f"replay {path}: field {k} has shape {z[k].shape}, "
-                        f"expected {getattr(self, k).shape}"
+                        f"replay {path}: field {k} has shape {z[k].shape}, expected {want}"
                     )
-                getattr(self, k)[...] = z[k]
-            self.count = int(z["count"])
+                getattr(self, k)[:n] = z[k]
+            self.count = count
