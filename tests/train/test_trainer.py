@@ -6,7 +6,6 @@ import copy
 import csv
 import json
 
-import numpy as np
 import pytest
 import torch
 
