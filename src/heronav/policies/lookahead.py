@@ -26,6 +26,7 @@ from heronav.policies.hero_features import make_candidates, predict_futures
 from heronav.policies.hero_net import Candidates, HeroNetConfig, HeroValueNet
 from heronav.policies.unet import MapPredictor
 from heronav.predict import Predictor
+from heronav.predict.train import atomic_save
 from heronav.sim import EnvConfig, Simulator, WorldState, action_table, reward, robot_motion
 from heronav.sim.collision import sweep_collisions
 from heronav.sim.config import ConfigBase, _f
@@ -280,10 +281,10 @@ class HeroPolicy:
             d_obst,
             t_obst,
         )
-        col_h = hit >= 0
-        col_o = (d_obst < 0) & ~col_h
+        col_h = hit >= 0  # reward() applies Eq. 2's precedence: pedestrian, obstacle, goal
+        col_o = d_obst < 0
         goal = np.linalg.norm(p1f - np.repeat(state.robot_goal, a, 0), axis=1)
-        goal = (goal < cfg.robot.goal_tolerance_m) & ~col_h & ~col_o
+        goal = goal < cfg.robot.goal_tolerance_m
         steps = np.repeat(state.t + 1, a)
         r = reward(steps, d_min, col_h, col_o, goal, cfg.reward, cfg.dt_s)
         term = col_h | col_o | goal
@@ -362,9 +363,7 @@ def _visible_first(obs: dict[str, np.ndarray]) -> None:
 
 # -------------------------------------------------------------------- checkpoints
 def save_checkpoint(path: str | Path, model: HeroModel, env_cfg: EnvConfig, **extra: Any) -> None:
-    """Write the model with its configs (atomically: a temporary file, then a rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    """Write the model with its configs (atomically, :func:`heronav.predict.train.atomic_save`)."""
     payload = {
         "format": "heronav.hero/1",
         "hero": model.cfg.to_dict(),
@@ -372,9 +371,7 @@ def save_checkpoint(path: str | Path, model: HeroModel, env_cfg: EnvConfig, **ex
         "state_dict": model.state_dict(),
         **extra,
     }
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(payload, tmp)
-    tmp.replace(path)
+    atomic_save(payload, path)
 
 
 WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"

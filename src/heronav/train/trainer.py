@@ -210,12 +210,17 @@ class Trainer:
                 c.maps = mp(inner)
         return c, h, map_loss
 
-    def update(self, phase: str) -> float:
-        """One gradient step; returns the loss."""
-        buf, b = self.buffer, self.cfg.rl.batch_size
-        pool = buf.valid(
+    def pool(self, phase: str) -> np.ndarray:
+        """The replay slots a gradient step of ``phase`` samples from."""
+        return self.buffer.valid(
             need_next=phase == "rl", successful=phase == "il" and self.cfg.il.successful_only
         )
+
+    def update(self, phase: str, pool: np.ndarray | None = None) -> float:
+        """One gradient step; returns the loss. ``pool``: :meth:`pool` of the unchanged replay
+        memory (computed here when omitted)."""
+        buf, b = self.buffer, self.cfg.rl.batch_size
+        pool = self.pool(phase) if pool is None else pool
         if pool.size == 0:
             return float("nan")
         idx = self.rng.choice(pool, size=min(b, pool.size), replace=pool.size < b)
@@ -395,7 +400,8 @@ class Trainer:
             if pr["il_updates"] < cfg.il.updates:
                 for g in self.opt.param_groups:
                     g["lr"] = cfg.il.lr
-                losses = [self.update("il") for _ in range(cfg.il.updates - pr["il_updates"])]
+                pool = self.pool("il")
+                losses = [self.update("il", pool) for _ in range(cfg.il.updates - pr["il_updates"])]
                 self.target.load_state_dict(self.model.state_dict())
                 self._log({"phase": "il_fit", "loss": float(np.mean(losses))})
                 self.save()
@@ -411,7 +417,8 @@ class Trainer:
                 pr["env_steps"] += st["steps"]
                 self.model.train()
                 n_up = int(round(cfg.rl.updates_per_step * st["steps"]))
-                losses = [self.update("rl") for _ in range(n_up)]
+                pool = self.pool("rl")
+                losses = [self.update("rl", pool) for _ in range(n_up)]
                 loss = float(np.mean(losses)) if losses else float("nan")
                 self._log({"phase": "rl", **st, "epsilon": eps, "loss": loss,
                            "episodes": pr["episodes"], "env_steps": pr["env_steps"],
