@@ -4,7 +4,7 @@ Prints:
 
 * the decision time of the one-step lookahead (126 actions, 10 visible pedestrians, the
   64 x 64 local map's window, one env, one core), split into its parts, for the exact-warp
-  and the learned next map; the target is at most 5 ms;
+  and the learned next map, median and fastest repetition; the target is at most 5 ms;
 * training throughput on ``crowd``: env steps per second of collection (16 envs, epsilon 0.5)
   and gradient steps per second (batch 64), one core;
 * with ``--log RUN/log.csv``: the wall time at which a training run's validation SR first
@@ -51,7 +51,7 @@ def _ten_visible(next_map: str, reps: int) -> dict[str, float]:
     pol = HeroPolicy(HeroModel(HeroConfig(next_map=next_map), cfg), cfg)
     o = pol.observe(sim, st)
     assert int(o.current.mask.sum()) == 10, int(o.current.mask.sum())
-    for _ in range(5):
+    for _ in range(30):  # warm-up: compilation, allocator, caches
         pol.act(sim, st)
     parts: dict[str, list[float]] = {"observe+predict": [], "network": [], "total": []}
     for _ in range(reps):
@@ -63,7 +63,9 @@ def _ten_visible(next_map: str, reps: int) -> dict[str, float]:
         parts["observe+predict"].append(t1 - t0)
         parts["network"].append(t2 - t1)
         parts["total"].append(t2 - t0)
-    return {k: float(np.median(v)) * 1e3 for k, v in parts.items()}
+    out = {k: float(np.median(v)) * 1e3 for k, v in parts.items()}
+    out["total (min)"] = float(np.min(parts["total"])) * 1e3
+    return out
 
 
 def _training_throughput(rounds: int) -> tuple[float, float]:
@@ -110,7 +112,10 @@ def main() -> None:
     ap.add_argument("--log", default=None, help="a training run's log.csv")
     args = ap.parse_args()
     torch.set_num_threads(1)
-    print("decision time (1 env, 126 actions, 10 visible pedestrians, 1 thread), median ms:")
+    print(
+        "decision time (1 env, 126 actions, 10 visible pedestrians, 1 thread), median ms "
+        "(and the fastest repetition, less exposed to a shared machine's noise):"
+    )
     for nm in ("exact", "learned"):
         t = _ten_visible(nm, args.reps)
         parts = ", ".join(f"{k} {v:.2f}" for k, v in t.items())

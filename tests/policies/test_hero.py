@@ -61,6 +61,36 @@ def test_value_network_shapes_for_126_candidates():
     assert torch.allclose(net(c2, torch.zeros(b, net.hidden_size))[0], v, atol=1e-6)
 
 
+def test_lookahead_pass_equals_the_observed_then_the_candidate_forward():
+    cfg = HeroNetConfig()
+    net = HeroValueNet(cfg, map_ch=16, window_m=7.2, sample_m=6.4)
+    b, n = 2, 5
+
+    def states(a):
+        return Candidates(
+            robot=torch.randn(b, a, 8),
+            humans=torch.randn(b, a, n, cfg.human_features),
+            node_pos=torch.randn(b, a, n + 1, 2),
+            mask=torch.tensor([[True, False, True, True, False], [False] * n]),
+            offset=torch.randn(b, a, 2) * 0.2,
+            angle=torch.randn(b, a),
+            goal_rel=torch.randn(b, 2),
+            maps=(torch.rand(b, 16, 36, 36) < 0.2).to(torch.uint8),
+        )
+
+    cur, cand = states(1), states(126)
+    cand = Candidates(**{**cand.__dict__, "goal_rel": cur.goal_rel, "maps": cur.maps})
+    h = torch.randn(b, net.hidden_size)
+    with torch.no_grad():
+        feats = net.encode(cur)
+        h_now, v = net.lookahead(cur, cand, h, feats)
+        _, h_seq = net(cur, h, feats)
+        v_seq, _ = net(cand, h_seq[:, 0], feats)
+    assert torch.allclose(h_now, h_seq[:, 0], atol=1e-5)
+    assert torch.allclose(v, v_seq, atol=1e-5)
+    assert not torch.allclose(v, net(cand, h, feats)[0], atol=1e-3)  # the order matters
+
+
 def test_social_channel_normalised_adjacency_by_hand():
     pos = torch.tensor([[0.0, 0.0], [1.0, 0.0], [0.0, 2.0], [5.0, 5.0]])
     mask = torch.tensor([True, True, False])  # the third pedestrian is not visible
@@ -91,6 +121,9 @@ class _KnownValue(torch.nn.Module):
     def forward(self, c, h, feats=None):
         b, a = c.angle.shape
         return -c.robot[..., 0], torch.zeros(b, a, self.hidden_size)
+
+    def lookahead(self, cur, cand, h, feats=None):
+        return torch.zeros_like(h), self(cand, h)[0]
 
 
 @pytest.mark.parametrize("cfg", [CROWD, LAYOUT], ids=["crowd", "layout"])
@@ -188,3 +221,79 @@ def test_checkpoint_round_trip(tmp_path):
         load_checkpoint(bad)
     with pytest.raises(FileNotFoundError, match="missing.pt"):
         load_checkpoint(tmp_path / "missing.pt")
+
+
+@pytest.mark.parametrize("motion", [False, True])
+def test_node_inputs_equal_goal_frame_tensor_formulas(motion):
+    from heronav.policies.hero_features import node_inputs
+    from heronav.policies.hero_net import goal_frame_angle, rotate
+
+    g = torch.Generator().manual_seed(0)
+    e, a, n, k1 = 2, 9, 4, 5
+    pos, vel = torch.randn(e, a, 2, generator=g), torch.randn(e, a, 2, generator=g)
+    theta, t_frac = torch.randn(e, a, generator=g), torch.rand(e, a, generator=g)
+    goal, traj = torch.randn(e, 2, generator=g) * 3, torch.randn(e, n, k1, 2, generator=g) * 2
+    mask = torch.tensor([[True, False, True, True], [False, True, False, False]])
+    robot, humans, node_pos, angle = node_inputs(
+        pos, vel, theta, t_frac, goal, traj, mask,
+        robot_radius=0.3, v_pref=1.0, human_radius=0.25, motion=motion,
+    )  # fmt: skip
+    d = goal[:, None] - pos
+    ang = goal_frame_angle(d[..., 0], d[..., 1])
+    assert torch.allclose(angle, ang, atol=1e-6)
+    assert torch.allclose(robot[..., 0], d.norm(dim=-1), atol=1e-5)
+    vg = rotate(vel, ang) if motion else torch.zeros(e, a, 2)
+    assert torch.allclose(robot[..., 1:3], vg, atol=1e-5)
+    rh = theta - ang if motion else torch.zeros(e, a)
+    assert torch.allclose(robot[..., 6], torch.cos(rh), atol=1e-5)
+    assert torch.allclose(robot[..., 5], t_frac) and torch.all(robot[..., 3] == 1.0)
+    rel = traj[:, None] - pos[:, :, None, None]
+    want = rotate(rel, ang[..., None, None]).reshape(e, a, n, -1)
+    vis = mask[:, None, :, None]
+    assert torch.allclose(humans[..., : 2 * k1], torch.where(vis, want, 0.0), atol=1e-5)
+    gap = rel[..., 0, :].norm(dim=-1) - 0.55
+    assert torch.allclose(humans[..., 2 * k1], torch.where(mask[:, None], gap, 0.0), atol=1e-5)
+    assert torch.all(node_pos[..., 0, :] == 0)
+    assert torch.allclose(node_pos[..., 1:, :], torch.where(vis, rel[..., 0, :], 0.0), atol=1e-6)
+
+
+def test_social_channel_equals_eq7_layer_by_layer():
+    """The folded embedding/GCN product computes Eq. 7's composition exactly."""
+    torch.manual_seed(0)
+    cfg = HeroNetConfig()
+    s = SocialChannel(cfg)
+    b, a, n = 2, 5, 6
+    robot, humans = torch.randn(b, a, 8), torch.randn(b, a, n, cfg.human_features)
+    pos, mask = torch.randn(b, a, n + 1, 2), torch.rand(b, a, n) < 0.6
+    mask[0, 0] = False  # no visible pedestrian
+    with torch.no_grad():
+        adj = s.adjacency(pos, mask)
+        h = torch.cat((s.embed_robot(robot).unsqueeze(-2), s.embed_human(humans)), dim=-2)
+        for lin in s.gcn:
+            h = torch.relu(adj @ lin(h))
+        pooled = torch.stack(
+            [
+                h[i, j, 1:][mask[i, j]].max(0).values if mask[i, j].any() else torch.zeros(64)
+                for i in range(b)
+                for j in range(a)
+            ]
+        ).view(b, a, -1)
+        want = s.out(torch.cat((h[..., 0, :], pooled), dim=-1))
+        assert torch.allclose(s(robot, humans, pos, mask), want, atol=1e-6)
+
+
+def test_compiled_adjacency_equals_the_social_channel_graph():
+    from heronav.policies.hero_features import make_candidates
+
+    g = torch.Generator().manual_seed(1)
+    e, a, n = 2, 7, 5
+    pos = torch.randn(e, a, 2, generator=g)
+    traj = torch.randn(e, n, 5, 2, generator=g)
+    traj[0, 1, 0] = pos[0, 0] + 0.01  # closer than the clamp distance
+    mask = torch.tensor([[True, True, False, True, False], [False] * n])
+    c = make_candidates(
+        pos, torch.zeros(e, a, 2), torch.zeros(e, a), torch.zeros(e, a), torch.ones(e, 2),
+        traj, mask, pos[:, 0], None, robot_radius=0.3, v_pref=1.0, human_radius=0.3,
+    )  # fmt: skip
+    want = SocialChannel.adjacency(c.node_pos, mask[:, None].expand(e, a, n))
+    assert c.adj is not None and torch.allclose(c.adj, want, atol=1e-6)

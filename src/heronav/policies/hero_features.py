@@ -16,8 +16,9 @@ from typing import Any
 
 import numpy as np
 import torch
+from numba import njit
 
-from heronav.policies.hero_net import Candidates, goal_frame_angle, rotate
+from heronav.policies.hero_net import MIN_EDGE_DISTANCE_M, Candidates
 from heronav.predict import Predictor
 from heronav.predict.gaussian import to_positions
 
@@ -81,42 +82,72 @@ def node_inputs(
         ``robot [E, A, 8]``, ``humans [E, A, N, 2(K+1) + 2]``, ``node_pos [E, A, N+1, 2]``,
         ``angle [E, A]``.
     """
-    d = goal[:, None, :] - pos
-    angle = goal_frame_angle(d[..., 0], d[..., 1])
-    dist = torch.linalg.vector_norm(d, dim=-1, keepdim=True)
-    vg = rotate(vel, angle)
-    rel_heading = theta - angle
-    if not motion:
-        vg = torch.zeros_like(vg)
-        rel_heading = torch.zeros_like(rel_heading)
-    ones = torch.ones_like(dist)
-    robot = torch.cat(
-        (
-            dist,
-            vg,
-            ones * v_pref,
-            ones * robot_radius,
-            t_frac[..., None],
-            torch.cos(rel_heading)[..., None],
-            torch.sin(rel_heading)[..., None],
-        ),
-        dim=-1,
-    )
-    rel = traj[:, None] - pos[:, :, None, None, :]  # [E, A, N, K+1, 2]
-    rel_g = rotate(rel, angle[..., None, None])
-    now = rel[..., 0, :]
-    gap = torch.linalg.vector_norm(now, dim=-1, keepdim=True) - (robot_radius + human_radius)
-    e, a, n = rel.shape[:3]
-    humans = torch.cat((rel_g.reshape(e, a, n, -1), gap, torch.full_like(gap, human_radius)), -1)
-    vis = mask[:, None, :, None]
-    humans = torch.where(vis, humans, torch.zeros_like(humans))
-    node_pos = torch.cat((torch.zeros_like(now[..., :1, :]), now), dim=-2)
-    node_pos = torch.where(
-        torch.cat((torch.ones_like(vis[..., :1, :]), vis), dim=-2),
+    f32 = np.float32
+    e, a = pos.shape[:2]
+    n, k1 = traj.shape[1], traj.shape[2]
+    robot = np.empty((e, a, 8), f32)
+    humans = np.empty((e, a, n, 2 * k1 + 2), f32)
+    node_pos = np.empty((e, a, n + 1, 2), f32)
+    angle = np.empty((e, a), f32)
+    _node_kernel(
+        *(np.ascontiguousarray(x.numpy(), f32) for x in (pos, vel, theta, t_frac, goal, traj)),
+        np.ascontiguousarray(mask.numpy(), bool),
+        float(robot_radius),
+        float(v_pref),
+        float(human_radius),
+        bool(motion),
+        robot,
+        humans,
         node_pos,
-        torch.zeros_like(node_pos),
+        angle,
     )
-    return robot, humans, node_pos, angle
+    t = torch.from_numpy
+    return t(robot), t(humans), t(node_pos), t(angle)
+
+
+@njit(cache=True)
+def _node_kernel(
+    pos, vel, theta, t_frac, goal, traj, mask, r_robot, v_pref, r_human, motion,
+    robot, humans, node_pos, angle,
+):  # fmt: skip
+    """:func:`node_inputs` over every env, pose and pedestrian (one compiled pass: at decision
+    time the same work in tensor operations costs more in dispatch than in arithmetic)."""
+    n_env, n_pose = pos.shape[:2]
+    n_ped, k1 = traj.shape[1], traj.shape[2]
+    for e in range(n_env):
+        for a in range(n_pose):
+            px, py = pos[e, a, 0], pos[e, a, 1]
+            dx, dy = goal[e, 0] - px, goal[e, 1] - py
+            ang = np.arctan2(dy, dx)
+            c, s = np.cos(ang), np.sin(ang)
+            angle[e, a] = ang
+            vx = vy = rh = 0.0
+            if motion:
+                vx = c * vel[e, a, 0] + s * vel[e, a, 1]
+                vy = -s * vel[e, a, 0] + c * vel[e, a, 1]
+                rh = theta[e, a] - ang
+            ro = robot[e, a]
+            ro[0] = np.sqrt(dx * dx + dy * dy)
+            ro[1], ro[2] = vx, vy
+            ro[3], ro[4] = v_pref, r_robot
+            ro[5] = t_frac[e, a]
+            ro[6], ro[7] = np.cos(rh), np.sin(rh)
+            node_pos[e, a, 0, 0] = node_pos[e, a, 0, 1] = 0.0
+            for i in range(n_ped):
+                hu = humans[e, a, i]
+                if not mask[e, i]:
+                    hu[:] = 0.0
+                    node_pos[e, a, i + 1, 0] = node_pos[e, a, i + 1, 1] = 0.0
+                    continue
+                for k in range(k1):
+                    rx, ry = traj[e, i, k, 0] - px, traj[e, i, k, 1] - py
+                    hu[2 * k] = c * rx + s * ry
+                    hu[2 * k + 1] = -s * rx + c * ry
+                    if k == 0:
+                        node_pos[e, a, i + 1, 0], node_pos[e, a, i + 1, 1] = rx, ry
+                nx, ny = node_pos[e, a, i + 1, 0], node_pos[e, a, i + 1, 1]
+                hu[2 * k1] = np.sqrt(nx * nx + ny * ny) - (r_robot + r_human)
+                hu[2 * k1 + 1] = r_human
 
 
 def make_candidates(
@@ -133,6 +164,8 @@ def make_candidates(
 ) -> Candidates:
     """:class:`Candidates` of ``A`` poses per env, the map window centred at ``center [E, 2]``."""
     robot, humans, node_pos, angle = node_inputs(pos, vel, theta, t_frac, goal, traj, mask, **radii)
+    adj = np.empty((*node_pos.shape[:-1], node_pos.shape[-2]), np.float32)
+    _adjacency_kernel(node_pos.numpy(), mask.numpy(), MIN_EDGE_DISTANCE_M, adj)
     return Candidates(
         robot=robot,
         humans=humans,
@@ -142,4 +175,35 @@ def make_candidates(
         angle=angle,
         goal_rel=goal - center,
         maps=maps,
+        adj=torch.from_numpy(adj),
     )
+
+
+@njit(cache=True)
+def _adjacency_kernel(node_pos, mask, d_min, out):
+    """:meth:`~heronav.policies.hero_net.SocialChannel.adjacency` of every env and pose
+    (Eq. 5's ``D^-1/2 (A + I) D^-1/2`` of ``1 / max(d_ij, d_min)`` between visible nodes, the
+    robot node 0 always visible), compiled for the lookahead's 126 graphs per decision."""
+    n_env, n_pose, n_node = node_pos.shape[:3]
+    deg = np.empty(n_node)
+    for e in range(n_env):
+        for a in range(n_pose):
+            w = out[e, a]
+            p = node_pos[e, a]
+            for i in range(n_node):
+                w[i, i] = 1.0
+                vis_i = i == 0 or mask[e, i - 1]
+                for j in range(i + 1, n_node):
+                    v = 0.0
+                    if vis_i and (j == 0 or mask[e, j - 1]):
+                        dx, dy = p[i, 0] - p[j, 0], p[i, 1] - p[j, 1]
+                        v = 1.0 / max(np.sqrt(dx * dx + dy * dy), d_min)
+                    w[i, j] = w[j, i] = v
+            for i in range(n_node):
+                s = 0.0
+                for j in range(n_node):
+                    s += w[i, j]
+                deg[i] = 1.0 / np.sqrt(s)
+            for i in range(n_node):
+                for j in range(n_node):
+                    w[i, j] *= deg[i] * deg[j]

@@ -27,6 +27,9 @@ from heronav.policies.unet import UNet
 from heronav.predict.graph import edge_weights, normalize_adjacency
 from heronav.sim.config import ConfigBase, _f
 
+MIN_EDGE_DISTANCE_M: float = 0.1
+"""Lower clamp of the distances in the social graph's inverse-distance weights."""
+
 ROBOT_FEATURES: int = 8
 """Robot node inputs: goal distance, goal-frame velocity (2), v_p, radius, elapsed fraction,
 goal-frame heading (cos, sin)."""
@@ -90,7 +93,8 @@ class SocialChannel(nn.Module):
         ``D^-1/2 (A + I) D^-1/2`` (:func:`normalize_adjacency`, Eq. 5)."""
         robot = torch.ones_like(mask[..., :1])
         nodes = torch.cat((robot, mask), dim=-1)
-        return normalize_adjacency(edge_weights(node_pos, mask=nodes))
+        w = edge_weights(node_pos, mask=nodes, min_distance_m=MIN_EDGE_DISTANCE_M)
+        return normalize_adjacency(w)
 
     def forward(
         self,
@@ -98,13 +102,26 @@ class SocialChannel(nn.Module):
         humans: torch.Tensor,
         node_pos: torch.Tensor,
         mask: torch.Tensor,
+        adj: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """``robot [..., 8]``, ``humans [..., N, F_h]``, ``node_pos [..., N+1, 2]``,
-        ``mask [..., N]`` bool -> ``F_sa [..., feature_width]``."""
-        a = self.adjacency(node_pos, mask)
-        h = torch.cat((self.embed_robot(robot).unsqueeze(-2), self.embed_human(humans)), dim=-2)
-        for lin in self.gcn:
-            h = torch.relu(a @ lin(h))
+        ``mask [..., N]`` bool -> ``F_sa [..., feature_width]``; ``adj``: :meth:`adjacency`
+        of the same nodes when already known (the lookahead computes it with the inputs)."""
+        a = self.adjacency(node_pos, mask) if adj is None else adj
+        # The embeddings' last layers and the first GCN layer's weight compose to one linear
+        # map (no activation between them): W1 (A2 x + c2) + b1 = (W1 A2) x + (W1 c2 + b1).
+        # Exactly the same function, one matrix product per node fewer.
+        lin1 = self.gcn[0]
+        z = [
+            F.linear(
+                torch.relu(emb[0](x)),
+                lin1.weight @ emb[2].weight,
+                lin1.weight @ emb[2].bias + lin1.bias,
+            )
+            for emb, x in ((self.embed_robot, robot.unsqueeze(-2)), (self.embed_human, humans))
+        ]
+        h = torch.relu(a @ torch.cat(z, dim=-2))
+        h = torch.relu(a @ self.gcn[1](h))
         neg = torch.finfo(h.dtype).min
         pooled = h[..., 1:, :].masked_fill(~mask.unsqueeze(-1), neg).amax(dim=-2)
         pooled = torch.where(mask.any(dim=-1, keepdim=True), pooled, torch.zeros_like(pooled))
@@ -195,6 +212,8 @@ class Candidates:
         angle: ``[B, A]`` goal-frame angle at the candidate pose.
         goal_rel: ``[B, 2]`` goal relative to the map window centre (metres).
         maps: ``[B, C, S, S]`` the map window (0/1 floats or uint8), or None.
+        adj: ``[B, A, N+1, N+1]`` the social graph's :meth:`SocialChannel.adjacency`, or None
+            (then computed from ``node_pos`` and ``mask``).
     """
 
     robot: torch.Tensor
@@ -205,6 +224,7 @@ class Candidates:
     angle: torch.Tensor
     goal_rel: torch.Tensor
     maps: torch.Tensor | None
+    adj: torch.Tensor | None = None
 
 
 class HeroValueNet(nn.Module):
@@ -249,14 +269,46 @@ class HeroValueNet(nn.Module):
         """Values ``[B, A]`` and GRU states ``[B, A, H]`` of the candidates, from the episode's
         state ``h [B, H]`` (zeros at the start, or always with ``recurrent=False``); ``feats``:
         :meth:`encode` of the same window (computed here when omitted)."""
+        return self._recur(self._fused(c, feats), h)
+
+    def lookahead(
+        self, cur: Candidates, cand: Candidates, h: torch.Tensor, feats: list[torch.Tensor] | None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """One decision of Eq. 1: the GRU state after the observed state ``cur`` (``A = 1``)
+        ``[B, H]``, and the values ``[B, A]`` of the candidates ``cand`` entered from it.
+
+        Equal to ``forward(cur, h)`` then ``forward(cand, h_now)``, but the channels and the
+        fusion run once over the ``1 + A`` states (the GRU steps stay in order)."""
+        both = Candidates(
+            robot=torch.cat((cur.robot, cand.robot), 1),
+            humans=torch.cat((cur.humans, cand.humans), 1),
+            node_pos=torch.cat((cur.node_pos, cand.node_pos), 1),
+            mask=cand.mask,
+            offset=torch.cat((cur.offset, cand.offset), 1),
+            angle=torch.cat((cur.angle, cand.angle), 1),
+            goal_rel=cand.goal_rel,
+            maps=cand.maps,
+            adj=None if cur.adj is None or cand.adj is None else torch.cat((cur.adj, cand.adj), 1),
+        )
+        x = self._fused(both, feats)
+        _, h_now = self._recur(x[:, :1], h)
+        v, _ = self._recur(x[:, 1:], h_now[:, 0])
+        return h_now[:, 0], v
+
+    def _fused(self, c: Candidates, feats: list[torch.Tensor] | None) -> torch.Tensor:
+        """``ReLU(W [F_sa, F_mg] + b)`` ``[B, A, W]`` (Eq. 10 before the GRU)."""
         b, a = c.angle.shape
         mask = c.mask.unsqueeze(1).expand(b, a, c.mask.shape[-1])
-        parts = [self.social(c.robot, c.humans, c.node_pos, mask)]
+        parts = [self.social(c.robot, c.humans, c.node_pos, mask, c.adj)]
         if self.map is not None:
             feats = self.encode(c) if feats is None else feats
             assert feats is not None
             parts.append(self.map.sample(feats, c.offset, c.angle))
-        x = torch.relu(self.fuse(torch.cat(parts, dim=-1)))
+        return torch.relu(self.fuse(torch.cat(parts, dim=-1)))
+
+    def _recur(self, x: torch.Tensor, h: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """GRU step of fused features ``x [B, A, W]`` from ``h [B, H]``: values and states."""
+        b, a = x.shape[:2]
         if not self.cfg.recurrent:
             h = torch.zeros_like(h)
         h0 = h.unsqueeze(1).expand(b, a, h.shape[-1]).reshape(b * a, -1)
@@ -277,6 +329,7 @@ def rotate(xy: torch.Tensor, angle: torch.Tensor) -> torch.Tensor:
 
 
 __all__ = [
+    "MIN_EDGE_DISTANCE_M",
     "ROBOT_FEATURES",
     "Candidates",
     "HeroNetConfig",

@@ -297,23 +297,31 @@ class HeroPolicy:
         """Feed the observed states to the GRU: returns the state entering them ``h_in [E, H]``
         (zeros where an episode starts) and the map features; :attr:`hidden` becomes the
         state after them."""
-        e = state.n_env
-        if self.hidden.shape[0] != e:
-            self.hidden = torch.zeros(e, self.model.value.hidden_size)
-        h_in = torch.where(torch.as_tensor(state.t == 0)[:, None], 0.0, self.hidden)
+        h_in = self._entering(state)
         net = self.model.value
         feats = net.encode(o.current)
         _, h_now = net(o.current, h_in, feats)
         self.hidden = h_now[:, 0]
-        self.h_in = h_in
         return h_in, feats
+
+    def _entering(self, state: WorldState) -> torch.Tensor:
+        """The GRU state entering the observed states (zeros where an episode starts); also
+        kept as :attr:`h_in`."""
+        e = state.n_env
+        if self.hidden.shape[0] != e:
+            self.hidden = torch.zeros(e, self.model.value.hidden_size)
+        self.h_in = torch.where(torch.as_tensor(state.t == 0)[:, None], 0.0, self.hidden)
+        return self.h_in
 
     @torch.inference_mode()
     def q_values(self, sim: Simulator, state: WorldState, o: Observed) -> np.ndarray:
-        """``(E, 126)`` ``R + gamma^(dt v_p) V(S')`` of every env (after :meth:`advance`)."""
-        _, feats = self.advance(state, o)
+        """``(E, 126)`` ``R + gamma^(dt v_p) V(S')`` of every env; feeds the observed state to
+        the GRU first (as :meth:`advance`), in the same pass as the candidates."""
+        h_in = self._entering(state)
+        net = self.model.value
+        feats = net.encode(o.current)
         cand, p1 = self.candidates(state, o)
-        v, _ = self.model.value(cand, self.hidden, feats)
+        self.hidden, v = net.lookahead(o.current, cand, h_in, feats)
         r, term = self.rewards(sim, state, o, p1)
         return r + self.gamma_step * np.where(term, 0.0, v.numpy().astype(np.float64))
 

@@ -185,15 +185,15 @@ class ReplayBuffer:
         tmp.replace(path)
 
     def load(self, path: str | Path) -> None:
-        """Restore a buffer written by :meth:`save` (same shapes)."""
+        """Restore a buffer written by :meth:`save` (same shapes; files that hold every slot,
+        filled or not, as earlier versions wrote them, load too)."""
         with np.load(path) as z:
             count = int(z["count"])
             n = min(count, self.capacity)
             for k in (*_FIELDS, *_TRANSITION, *(("maps",) if self.maps is not None else ())):
                 want = (n, *getattr(self, k).shape[1:])
-                if z[k].shape != want:
-                    raise ValueError(
-                        f"replay {path}: field {k} has shape {z[k].shape}, expected {want}"
-                    )
-                getattr(self, k)[:n] = z[k]
+                got = z[k].shape
+                if got[1:] != want[1:] or got[0] not in (n, self.capacity):
+                    raise ValueError(f"replay {path}: field {k} has shape {got}, expected {want}")
+                getattr(self, k)[:n] = z[k][:n]
             self.count = count
