@@ -183,3 +183,38 @@ def test_cli_list_through_main(monkeypatch, capsys):
     assert heronav.cli.main(["layouts", "list"]) == 0
     out = capsys.readouterr().out.splitlines()
     assert out[1].split()[:2] == ["procthor/house_100", "procthor"]
+
+
+def _pedestrian_goal_numpy(layout, rng, from_xy, attractor_prob, radius_m=0.3):
+    """``sample_pedestrian_goal`` as written before its cached tables (issue #4)."""
+    from heronav.layouts.routing import snap_to_free
+
+    lab = components(layout, radius_m)
+    s = snap_to_free(layout, from_xy, radius_m)
+    comp = lab[s[0], s[1]]
+    att = attractors(layout, radius_m)
+    if len(att) and rng.random() < attractor_prob:
+        rc = np.floor((att.positions - layout.origin_m) / layout.resolution_m).astype(int)[:, ::-1]
+        same = np.flatnonzero(lab[rc[:, 0], rc[:, 1]] == comp)
+        if same.size:
+            k = int(same[int(rng.integers(same.size))])
+            return att.positions[k].copy(), float(att.sample_dwell(rng, k))
+    for _ in range(100):
+        p = sample_free_points(layout, rng, 1, radius_m)[0]
+        r, c = np.floor((p - layout.origin_m) / layout.resolution_m).astype(int)[::-1]
+        if lab[r, c] == comp:
+            return p, 0.0
+    return np.asarray(from_xy, dtype=np.float64).copy(), 0.0
+
+
+@pytest.mark.parametrize("which", ["house", "plan"])
+def test_pedestrian_goals_draw_as_the_numpy_formulation(which, request):
+    lay = request.getfixturevalue(which)
+    starts = sample_free_points(lay, np.random.default_rng(11), 60, 0.3)
+    for k, p in enumerate(starts):
+        for prob in (0.0, 0.5, 1.0):
+            a, b = np.random.default_rng(k), np.random.default_rng(k)
+            goal, dwell = sample_pedestrian_goal(lay, a, p, prob)
+            ref_goal, ref_dwell = _pedestrian_goal_numpy(lay, b, p, prob)
+            np.testing.assert_array_equal(goal, ref_goal)
+            assert dwell == ref_dwell and a.random() == b.random()

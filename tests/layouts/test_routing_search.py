@@ -123,3 +123,55 @@ def test_distance_field_cutoff_keeps_the_near_values(name):
                 np.testing.assert_array_equal(geodesic_distance_field(lay, p, max_m=max_m), cut)
     with pytest.raises(ValueError, match="max_m"):
         geodesic_distance_field(lay, p, max_m=-1.0)
+
+
+def _snap_numpy(lay, xy, radius_m):
+    """``snap_to_free`` as it was written with numpy before the compiled ``_snap``."""
+    from heronav.geometry import world_to_cell
+
+    free = routing.traversable(lay, radius_m)
+    rc = world_to_cell(np.asarray(xy, dtype=np.float64), lay.origin_m, lay.resolution_m)
+    h, w = free.shape
+    if 0 <= rc[0] < h and 0 <= rc[1] < w and free[rc[0], rc[1]]:
+        return rc
+    k = int(np.ceil(routing.SNAP_RADIUS_M / lay.resolution_m))
+    r0, c0 = max(rc[0] - k, 0), max(rc[1] - k, 0)
+    rr, cc = np.nonzero(free[r0 : rc[0] + k + 1, c0 : rc[1] + k + 1])
+    if not rr.size:
+        return None
+    j = int(np.argmin((rr + r0 - rc[0]) ** 2 + (cc + c0 - rc[1]) ** 2))
+    return np.array([rr[j] + r0, cc[j] + c0])
+
+
+@pytest.mark.parametrize("name", [LAYOUTS[1], LAYOUTS[4]])
+def test_snap_equals_numpy_formulation(name):
+    lay = load_layout(name)
+    rng = np.random.default_rng(9)
+    h, w = lay.semantic.shape
+    size = np.array([w, h]) * lay.resolution_m
+    # inside, near and outside the grid (the window clipped by Python slice rules)
+    pts = lay.origin_m - 0.6 + rng.random((400, 2)) * (size + 1.2)
+    for radius_m in (routing.BODY_RADIUS_M, 0.4):
+        for p in pts:
+            ref = _snap_numpy(lay, p, radius_m)
+            if ref is None:
+                with pytest.raises(UnreachableError, match="free space"):
+                    routing.snap_to_free(lay, p, radius_m)
+            else:
+                np.testing.assert_array_equal(routing.snap_to_free(lay, p, radius_m), ref)
+
+
+@pytest.mark.parametrize("name", [LAYOUTS[1], LAYOUTS[4]])
+def test_batched_paths_equal_single_queries(name):
+    lay = load_layout(name)
+    rng = np.random.default_rng(10)
+    pairs = _pairs(lay, rng, 40, 20, routing.BODY_RADIUS_M)
+    batch = routing.geodesic_paths(lay, pairs[:, 0], pairs[:, 1])
+    assert len(batch) == len(pairs)
+    for (s, g), out in zip(pairs, batch, strict=True):
+        try:
+            ref = routing._geodesic_path_reference(lay, s, g)
+        except UnreachableError as e:
+            assert isinstance(out, UnreachableError) and str(out) == str(e)
+            continue
+        np.testing.assert_array_equal(out, ref)

@@ -20,6 +20,7 @@ from heronav.layouts.routing import (
     UnreachableError,
     geodesic_distance_field,
     geodesic_path,
+    geodesic_paths,
     path_length,
 )
 from heronav.layouts.sampling import sample_free_points, sample_start_goal
@@ -43,6 +44,7 @@ __all__ = [
     "category_id",
     "geodesic_distance_field",
     "geodesic_path",
+    "geodesic_paths",
     "layout_names",
     "load_layout",
     "load_procthor",

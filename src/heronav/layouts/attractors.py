@@ -14,7 +14,7 @@ from heronav.geometry import cell_centres
 from heronav.layouts.categories import CATEGORY_IDS
 from heronav.layouts.layout import Layout
 from heronav.layouts.routing import BODY_RADIUS_M, components, traversable
-from heronav.layouts.sampling import sample_free_points
+from heronav.layouts.sampling import free_cells
 
 DWELL_S: dict[str, tuple[float, float]] = {
     "cabinet": (5.0, 20.0),
@@ -99,6 +99,46 @@ def attractors(layout: Layout, radius_m: float = BODY_RADIUS_M) -> Attractors:
     return out
 
 
+class _GoalSampler:
+    """What :func:`sample_pedestrian_goal` reads, per ``(layout, radius)`` (issue #4: the reset
+    of a layout episode samples a goal for every pedestrian). Cached.
+
+    Attributes:
+        att: the layout's :func:`attractors`.
+        att_labels: ``(K,)`` component of the cell each attractor point falls in.
+        cells: the free cells :func:`sample_free_points` draws from.
+        centres: ``(F, 2)`` their centres, as :func:`sample_free_points` returns them.
+        centre_labels: ``(F,)`` component of the cell each centre falls in.
+    """
+
+    def __init__(self, layout: Layout, radius_m: float) -> None:
+        from heronav.layouts.routing import _grid
+
+        lab = components(layout, radius_m)
+        self.grid = _grid(layout, radius_m)
+        self.att = attractors(layout, radius_m)
+        rc = np.floor((self.att.positions - layout.origin_m) / layout.resolution_m).astype(int)
+        self.att_labels = lab[rc[:, 1], rc[:, 0]]
+        self.cells = free_cells(layout, radius_m)
+        self.centres = cell_centres(self.cells, layout.origin_m, layout.resolution_m)
+        rc = np.floor((self.centres - layout.origin_m) / layout.resolution_m).astype(int)
+        self.centre_labels = lab[rc[:, 1], rc[:, 0]].tolist()
+        self._same: dict[int, np.ndarray] = {}
+
+    def same(self, comp: int) -> np.ndarray:
+        """Indices of the attractors in component ``comp``."""
+        if comp not in self._same:
+            self._same[comp] = np.flatnonzero(self.att_labels == comp)
+        return self._same[comp]
+
+
+def _goal_sampler(layout: Layout, radius_m: float) -> _GoalSampler:
+    key = ("goal_sampler", round(float(radius_m), 6))
+    if key not in layout._cache:
+        layout._cache[key] = _GoalSampler(layout, radius_m)
+    return layout._cache[key]
+
+
 def sample_pedestrian_goal(
     layout: Layout,
     rng: np.random.Generator,
@@ -110,24 +150,28 @@ def sample_pedestrian_goal(
     """A new goal for a pedestrian at ``from_xy``: an attractor (with a dwell time) with
     probability ``attractor_prob``, else a uniform free point (dwell 0); always reachable.
 
+    Draws as before the cached tables (``_GoalSampler``): ``rng.random()`` for the choice, an
+    attractor index in the pedestrian's component and its dwell, else up to 100 free points
+    (``sample_free_points(layout, rng, 1)``) until one is in that component.
+
     Returns:
         ``(goal_xy, dwell_s)``.
     """
     from heronav.layouts.routing import snap_to_free
 
-    lab = components(layout, radius_m)
+    gs = _goal_sampler(layout, radius_m)
     s = snap_to_free(layout, from_xy, radius_m)
-    comp = lab[s[0], s[1]]
-    att = attractors(layout, radius_m)
-    if len(att) and rng.random() < attractor_prob:
-        rc = np.floor((att.positions - layout.origin_m) / layout.resolution_m).astype(int)[:, ::-1]
-        same = np.flatnonzero(lab[rc[:, 0], rc[:, 1]] == comp)
+    comp = int(gs.grid.labels[s[0], s[1]])
+    if len(gs.att) and rng.random() < attractor_prob:
+        same = gs.same(comp)
         if same.size:
             k = int(same[int(rng.integers(same.size))])
-            return att.positions[k].copy(), float(att.sample_dwell(rng, k))
+            return gs.att.positions[k].copy(), float(gs.att.sample_dwell(rng, k))
+    n_cells = len(gs.cells)
+    if not n_cells:
+        raise ValueError(f"{layout.name}: no free cell with clearance {radius_m} m")
     for _ in range(100):
-        p = sample_free_points(layout, rng, 1, radius_m)[0]
-        r, c = np.floor((p - layout.origin_m) / layout.resolution_m).astype(int)[::-1]
-        if lab[r, c] == comp:
-            return p, 0.0
+        i = int(rng.integers(n_cells, size=1)[0])
+        if gs.centre_labels[i] == comp:
+            return gs.centres[i].copy(), 0.0
     return np.asarray(from_xy, dtype=np.float64).copy(), 0.0

@@ -12,6 +12,7 @@ itself (tests and benchmarks compare the two).
 
 from __future__ import annotations
 
+import math
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -20,7 +21,7 @@ import numpy as np
 from numba import njit
 from skimage.graph import MCP_Geometric
 
-from heronav.geometry import cell_centres, world_to_cell
+from heronav.geometry import cell_centres
 from heronav.geometry.grids import segment_is_clear_rc
 from heronav.layouts.layout import Layout
 
@@ -330,6 +331,11 @@ class _Grid:
         Flat neighbour offsets in ``_OFFSETS`` order.
     blocked : (H, W) bool
         Blocked cells (line of sight).
+    free, labels : (H, W) bool, (H, W) int32
+        :func:`traversable` and :func:`components` of the layout at the radius.
+    frame : (4,) float64
+        Origin x, origin y, resolution and the snapping reach in cells
+        (``ceil(SNAP_RADIUS_M / resolution)``), as :func:`_snap` reads them.
     """
 
     def __init__(self, layout: Layout, radius_m: float) -> None:
@@ -341,7 +347,12 @@ class _Grid:
         self.closed = pad.ravel()
         self.off = _OFFSETS[:, 0] * self.wp + _OFFSETS[:, 1]
         self.blocked = np.ascontiguousarray(~free)
-        for a in (self.closed, self.off, self.blocked):
+        self.free = free
+        self.labels = components(layout, radius_m)
+        res = float(layout.resolution_m)
+        reach = int(np.ceil(SNAP_RADIUS_M / layout.resolution_m))
+        self.frame = np.array([layout.origin_m[0], layout.origin_m[1], res, reach], np.float64)
+        for a in (self.closed, self.off, self.blocked, self.frame):
             a.setflags(write=False)
 
     def flat(self, rc: np.ndarray) -> int:
@@ -401,28 +412,59 @@ def _path_cells(layout: Layout, s: np.ndarray, g: np.ndarray, radius_m: float) -
     return cells
 
 
+@njit(cache=True)
+def _slice_stop(stop, n):
+    """Where a slice ``[start:stop]`` of a length-``n`` axis ends (Python semantics)."""
+    if stop < 0:
+        stop += n
+        return stop if stop > 0 else 0
+    return stop if stop < n else n
+
+
+@njit(cache=True)
+def _snap(free, x, y, frame):
+    """:func:`snap_to_free` on scalars: ``(row, col)``, ``(-1, -1)`` when nothing is in reach.
+
+    The cell is ``floor((p - origin) / resolution)`` as :func:`world_to_cell`; off the free space,
+    the window ``free[r - k : r + k + 1, c - k : c + k + 1]`` (starts clipped at 0, Python slice
+    ends) is scanned in row-major order (``np.nonzero``'s) for the first smallest squared
+    integer distance (``np.argmin``'s).
+    """
+    h, w = free.shape
+    res = frame[2]
+    k = int(frame[3])
+    r = int(math.floor((y - frame[1]) / res))
+    c = int(math.floor((x - frame[0]) / res))
+    if 0 <= r < h and 0 <= c < w and free[r, c]:
+        return r, c
+    r0, c0 = max(r - k, 0), max(c - k, 0)
+    r1, c1 = _slice_stop(r + k + 1, h), _slice_stop(c + k + 1, w)
+    best_r, best_c, best_d = -1, -1, 0
+    for rr in range(r0, r1):
+        for cc in range(c0, c1):
+            if free[rr, cc]:
+                d = (rr - r) * (rr - r) + (cc - c) * (cc - c)
+                if best_r < 0 or d < best_d:
+                    best_r, best_c, best_d = rr, cc, d
+    return best_r, best_c
+
+
 def snap_to_free(layout: Layout, xy: np.ndarray, radius_m: float = BODY_RADIUS_M) -> np.ndarray:
     """The ``(row, col)`` of the inflated-free cell nearest to ``xy`` (within ``SNAP_RADIUS_M``).
 
     Raises:
         UnreachableError: when no free cell is that close.
     """
-    free = traversable(layout, radius_m)
-    rc = world_to_cell(np.asarray(xy, dtype=np.float64), layout.origin_m, layout.resolution_m)
-    h, w = free.shape
-    if 0 <= rc[0] < h and 0 <= rc[1] < w and free[rc[0], rc[1]]:
-        return rc
-    k = int(np.ceil(SNAP_RADIUS_M / layout.resolution_m))
-    r0, c0 = max(rc[0] - k, 0), max(rc[1] - k, 0)
-    win = free[r0 : rc[0] + k + 1, c0 : rc[1] + k + 1]
-    rr, cc = np.nonzero(win)
-    if not rr.size:
-        raise UnreachableError(
-            f"point {tuple(np.round(xy, 3))} is not within {SNAP_RADIUS_M} m of free space"
-        )
-    d = (rr + r0 - rc[0]) ** 2 + (cc + c0 - rc[1]) ** 2
-    j = int(np.argmin(d))
-    return np.array([rr[j] + r0, cc[j] + c0])
+    grid = _grid(layout, radius_m)
+    p = np.asarray(xy, dtype=np.float64)
+    r, c = _snap(grid.free, p[0], p[1], grid.frame)
+    if r < 0:
+        raise UnreachableError(_far_message(xy))
+    return np.array([r, c], dtype=np.int64)
+
+
+def _far_message(xy: np.ndarray) -> str:
+    return f"point {tuple(np.round(xy, 3))} is not within {SNAP_RADIUS_M} m of free space"
 
 
 def geodesic_distance_field(
@@ -494,6 +536,184 @@ def _smooth(blocked, cells, step_cells):
     return keep[:n_keep]
 
 
+_OK, _START_FAR, _GOAL_FAR, _APART, _UNREACHED = 0, 1, 2, 3, 4
+"""Status codes of :func:`_paths` (errors in the order :func:`geodesic_path` raises them)."""
+
+
+@njit(cache=True)
+def _paths(
+    free,
+    labels,
+    closed,
+    off,
+    length,
+    blocked,
+    frame,
+    starts,
+    goals,
+    step_cells,
+    cum,
+    back,
+    xref,
+    leaf,
+    bmin,
+    refs,
+    touched,
+    settled,
+):
+    """:func:`geodesic_path` for each row of ``starts`` / ``goals`` ``(M, 2)`` in one call.
+
+    Per pair: snap both ends (:func:`_snap`), compare their components, search from the start
+    cell to the goal cell (:func:`_dijkstra`), trace the cells (:func:`_trace`), reset the
+    workspace (:func:`_clear`), string-pull (:func:`_smooth`) and write the kept cells' centres
+    (``origin + ((col, row) + 0.5) * resolution`` as ``cell_centres``) with the start and goal
+    themselves at the ends (a single kept cell gives ``[start, goal]``). The workspace arrays
+    are those of :meth:`_Grid.search`.
+
+    Returns
+    -------
+    points : (T, 2) float64
+        The waypoints of every pair that has a path, concatenated.
+    counts : (M,) int64
+        Waypoints per pair (0 without a path).
+    status : (M,) int64
+        ``_OK`` or the reason there is no path.
+    """
+    m = starts.shape[0]
+    counts = np.zeros(m, dtype=np.int64)
+    status = np.zeros(m, dtype=np.int64)
+    buf = np.empty((8 * m + 8, 2))
+    n_buf = 0
+    wp = free.shape[1] + 2
+    ox, oy, res = frame[0], frame[1], frame[2]
+    for q in range(m):
+        sr, sc = _snap(free, starts[q, 0], starts[q, 1], frame)
+        if sr < 0:
+            status[q] = _START_FAR
+            continue
+        gr, gc = _snap(free, goals[q, 0], goals[q, 1], frame)
+        if gr < 0:
+            status[q] = _GOAL_FAR
+            continue
+        if labels[sr, sc] != labels[gr, gc]:
+            status[q] = _APART
+            continue
+        end = (gr + 1) * wp + gc + 1
+        n = _dijkstra(
+            closed,
+            off,
+            length,
+            (sr + 1) * wp + sc + 1,
+            end,
+            1.0,
+            np.inf,
+            cum,
+            back,
+            xref,
+            leaf,
+            bmin,
+            refs,
+            touched,
+            settled,
+        )
+        cells = _trace(back, off, wp, end)
+        _clear(cum, back, touched, n, settled)
+        if cells.shape[0] == 0:
+            status[q] = _UNREACHED
+            continue
+        keep = _smooth(blocked, cells, step_cells)
+        k = keep.shape[0]
+        n_pts = max(k, 2)
+        if n_buf + n_pts > buf.shape[0]:
+            grown = np.empty((2 * (n_buf + n_pts), 2))
+            grown[:n_buf] = buf[:n_buf]
+            buf = grown
+        for j in range(k):
+            buf[n_buf + j, 0] = ox + (cells[keep[j], 1] + 0.5) * res
+            buf[n_buf + j, 1] = oy + (cells[keep[j], 0] + 0.5) * res
+        buf[n_buf, 0] = starts[q, 0]
+        buf[n_buf, 1] = starts[q, 1]
+        buf[n_buf + n_pts - 1, 0] = goals[q, 0]
+        buf[n_buf + n_pts - 1, 1] = goals[q, 1]
+        counts[q] = n_pts
+        n_buf += n_pts
+    return buf[:n_buf], counts, status
+
+
+def geodesic_paths(
+    layout: Layout,
+    starts_xy: np.ndarray,
+    goals_xy: np.ndarray,
+    radius_m: float = BODY_RADIUS_M,
+) -> list[np.ndarray | UnreachableError]:
+    """:func:`geodesic_path` for each row of ``starts_xy`` / ``goals_xy`` ``(M, 2)``, in one
+    compiled call (the routes of an episode's pedestrians; issue #4).
+
+    Returns:
+        Per pair the ``(K, 2)`` waypoints, or the ``UnreachableError`` that
+        :func:`geodesic_path` would raise for it.
+    """
+    starts = np.ascontiguousarray(starts_xy, dtype=np.float64).reshape(-1, 2)
+    goals = np.ascontiguousarray(goals_xy, dtype=np.float64).reshape(-1, 2)
+    if _USE_SKIMAGE:
+        out: list[np.ndarray | UnreachableError] = []
+        for s, g in zip(starts, goals, strict=True):
+            try:
+                out.append(_geodesic_path_reference(layout, s, g, radius_m))
+            except UnreachableError as e:
+                out.append(e)
+        return out
+    grid = _grid(layout, radius_m)
+    ws = _WORK.fit(grid.closed.shape[0])
+    pts, counts, status = _paths(
+        grid.free,
+        grid.labels,
+        grid.closed,
+        grid.off,
+        _LENGTHS,
+        grid.blocked,
+        grid.frame,
+        starts,
+        goals,
+        LOS_STEP_CELLS,
+        ws.cum,
+        ws.back,
+        ws.xref,
+        ws.leaf,
+        ws.bmin,
+        ws.refs,
+        ws.touched,
+        ws.settled,
+    )
+    out = []
+    o = 0
+    for q, (n, st) in enumerate(zip(counts.tolist(), status.tolist(), strict=True)):
+        if st == _OK:
+            out.append(pts[o : o + n])
+            o += n
+        else:
+            out.append(_unreachable(layout, st, starts[q], goals[q], radius_m))
+    return out
+
+
+def _unreachable(
+    layout: Layout, status: int, start_xy: np.ndarray, goal_xy: np.ndarray, radius_m: float
+) -> UnreachableError:
+    """The error :func:`geodesic_path` raises for a ``_paths`` status."""
+    if status == _START_FAR:
+        return UnreachableError(_far_message(start_xy))
+    if status == _GOAL_FAR:
+        return UnreachableError(_far_message(goal_xy))
+    if status == _APART:
+        return UnreachableError(
+            f"{layout.name}: goal {tuple(np.round(goal_xy, 3))} is not reachable from "
+            f"{tuple(np.round(start_xy, 3))} with radius {radius_m} m"
+        )
+    s = snap_to_free(layout, start_xy, radius_m)
+    g = snap_to_free(layout, goal_xy, radius_m)
+    return UnreachableError(f"{layout.name}: cell {tuple(g)} is not reachable from {tuple(s)}")
+
+
 def geodesic_path(
     layout: Layout,
     start_xy: np.ndarray,
@@ -518,6 +738,20 @@ def geodesic_path(
     Raises:
         UnreachableError: when start and goal are in different components.
     """
+    (out,) = geodesic_paths(layout, start_xy, goal_xy, radius_m)
+    if isinstance(out, UnreachableError):
+        raise out
+    return out
+
+
+def _geodesic_path_reference(
+    layout: Layout,
+    start_xy: np.ndarray,
+    goal_xy: np.ndarray,
+    radius_m: float = BODY_RADIUS_M,
+) -> np.ndarray:
+    """:func:`geodesic_path` composed of the separate steps (the search of :func:`_path_cells`,
+    so ``MCP_Geometric`` under :func:`use_skimage_search`): what :func:`_paths` fuses."""
     s = snap_to_free(layout, start_xy, radius_m)
     g = snap_to_free(layout, goal_xy, radius_m)
     lab = components(layout, radius_m)

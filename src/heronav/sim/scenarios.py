@@ -8,11 +8,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from heronav.layouts import (
     Layout,
     UnreachableError,
-    geodesic_path,
+    geodesic_paths,
     sample_free_points,
     sample_pedestrian_goal,
     sample_start_goal,
@@ -102,14 +103,21 @@ def crowdnav_new_goal(cfg: EnvConfig, rng: np.random.Generator) -> np.ndarray:
     return (rng.random(2) - 0.5) * sc.square_width_m
 
 
-def route(
-    layout: Layout, start: np.ndarray, goal: np.ndarray, radius_m: float
-) -> np.ndarray | None:
-    """Geodesic waypoints after the start, goal last; None when unreachable."""
-    try:
-        return geodesic_path(layout, start, goal, radius_m)[1:]
-    except UnreachableError:
-        return None
+def _routes(
+    layout: Layout, starts: np.ndarray, goals: np.ndarray, dwells: list[float], radius_m: float
+) -> list[tuple[np.ndarray, float]]:
+    """``(waypoints after the start, dwell)`` per pedestrian: ``geodesic_path(...)[1:]`` for
+    every row in one compiled call (``geodesic_paths``); an unreachable goal leaves the
+    pedestrian standing for 1 s."""
+    out = []
+    for p, wp, dwell in zip(
+        starts, geodesic_paths(layout, starts, goals, radius_m), dwells, strict=True
+    ):
+        if isinstance(wp, UnreachableError):
+            out.append((np.asarray(p, dtype=np.float64)[None].copy(), 1.0))
+        else:
+            out.append((wp[1:], float(dwell)))
+    return out
 
 
 def layout_pedestrian_goal(
@@ -123,10 +131,33 @@ def layout_pedestrian_goal(
     goal, dwell = sample_pedestrian_goal(
         layout, rng, from_xy, cfg.crowd.attractor_prob, radius_m=cfg.crowd.radius_m
     )
-    wp = route(layout, from_xy, goal, cfg.crowd.radius_m)
-    if wp is None:
-        return np.asarray(from_xy, dtype=np.float64)[None].copy(), 1.0
-    return wp, float(dwell)
+    (out,) = _routes(layout, np.asarray(from_xy)[None], goal[None], [dwell], cfg.crowd.radius_m)
+    return out
+
+
+@njit(cache=True)
+def _place(cand, near, lim_h, peds, n):
+    """Append to ``peds[:n]`` each candidate point (in order) not ``near`` the robot's start or
+    goal and at least ``lim_h`` from every pedestrian placed so far, until ``peds`` is full;
+    returns the new count. The distance is ``np.linalg.norm(peds - p, axis=1)``'s
+    ``sqrt(dx * dx + dy * dy)``."""
+    for j in range(cand.shape[0]):
+        if n == peds.shape[0]:
+            break
+        if near[j]:
+            continue
+        clear = True
+        for i in range(n):
+            dx = peds[i, 0] - cand[j, 0]
+            dy = peds[i, 1] - cand[j, 1]
+            if math.sqrt(dx * dx + dy * dy) < lim_h:
+                clear = False
+                break
+        if clear:
+            peds[n, 0] = cand[j, 0]
+            peds[n, 1] = cand[j, 1]
+            n += 1
+    return n
 
 
 def layout_episode(
@@ -137,7 +168,8 @@ def layout_episode(
     Pedestrians start at free points at least ``r_i + r_j + separation`` from the robot's start
     and goal and from each other, each with a sampled goal and its geodesic route. Where 200
     rounds of sampling cannot place ``n_humans`` (a small apartment), the episode has as many
-    as were placed.
+    as were placed. Each round draws ``4 n_humans`` candidates and takes them in order
+    (:func:`_place`); the goals are drawn pedestrian by pedestrian, then routed in one call.
 
     Returns:
         ``(robot_start, robot_goal, ped_starts (n, 2), routes)``, ``routes[i] = (wp, dwell)``.
@@ -153,22 +185,27 @@ def layout_episode(
     )
     lim_r = cfg.crowd.radius_m + cfg.robot.radius_m + sc.spawn_separation_m
     lim_h = 2 * cfg.crowd.radius_m + sc.spawn_separation_m
-    peds: list[np.ndarray] = []
+    peds = np.empty((n_humans, 2))
+    n = 0
     tries = 0
-    while len(peds) < n_humans:
+    while n < n_humans:
         tries += 1
         if tries > 200:
             # A layout too small for the crowd holds as many as fit (docs/env.md); the episode
             # row records the crowd size it had.
             break
-        for p in sample_free_points(layout, rng, 4 * n_humans, cfg.crowd.radius_m):
-            if len(peds) == n_humans:
-                break
-            if min(np.linalg.norm(p - start), np.linalg.norm(p - goal)) < lim_r:
-                continue
-            if peds and np.min(np.linalg.norm(np.asarray(peds) - p, axis=1)) < lim_h:
-                continue
-            peds.append(p)
-    ped = np.asarray(peds, dtype=np.float64).reshape(len(peds), 2)
-    routes = [layout_pedestrian_goal(layout, rng, p, cfg) for p in ped]
-    return start, goal, ped, routes
+        cand = sample_free_points(layout, rng, 4 * n_humans, cfg.crowd.radius_m)
+        # np.linalg.norm(p - start) is sqrt((p - start).dot(p - start)); np.vecdot takes the
+        # same dot product per row, so the test is the per-point one bit for bit.
+        ds, dg = cand - start, cand - goal
+        near = np.minimum(np.sqrt(np.vecdot(ds, ds)), np.sqrt(np.vecdot(dg, dg))) < lim_r
+        n = _place(cand, near, lim_h, peds, n)
+    ped = peds[:n].copy()
+    goals = np.empty((n, 2))
+    dwells = []
+    for i in range(n):
+        goals[i], dwell = sample_pedestrian_goal(
+            layout, rng, ped[i], cfg.crowd.attractor_prob, radius_m=cfg.crowd.radius_m
+        )
+        dwells.append(dwell)
+    return start, goal, ped, _routes(layout, ped, goals, dwells, cfg.crowd.radius_m)
