@@ -107,7 +107,7 @@ def test_workspace_is_clean_between_layouts_of_different_sizes():
     ws = routing._WORK
     assert np.isinf(ws.cum).all() and (ws.back == -2).all() and (ws.xref == -1).all()
     assert not ws.settled.any()
-    assert np.isinf(ws.leaf).all() and np.isinf(ws.bmin).all()
+    assert np.isinf(ws.leaf).all() and (ws.heads == -1).all()
 
 
 @pytest.mark.parametrize("name", [LAYOUTS[0], LAYOUTS[2]])

@@ -82,8 +82,11 @@ _LENGTHS = np.sqrt(np.sum(_OFFSETS.astype(np.float64) ** 2, axis=1))
 """Step lengths in cells, computed as ``MCP.offset_lengths`` (unit sampling)."""
 
 _USE_SKIMAGE = False
-_BLOCK = 16
-"""Queue slots per block (each block keeps the minimum of its slots)."""
+_BIN_SCALE = 128
+"""Queue bins per unit of cost: a queued cost ``c`` lies in bin ``int(c * _BIN_SCALE)``."""
+_N_BINS = 256
+"""Bins kept (circularly): more than the ``sqrt(2) * _BIN_SCALE + 2`` a queue's costs span."""
+assert _LENGTHS.max() * _BIN_SCALE + 2 < _N_BINS
 
 
 @contextmanager
@@ -115,8 +118,10 @@ def _dijkstra(
     back,
     xref,
     leaf,
-    bmin,
     refs,
+    heads,
+    nxt,
+    prv,
     touched,
     settled,
 ):
@@ -133,10 +138,14 @@ def _dijkstra(
     The queue has the slot semantics of skimage's ``FastUpdateBinaryHeap`` (``heap.pyx``), which
     decide the ties: an entry takes the next free slot when pushed, a lowered entry keeps its
     slot, the popped entry's slot is filled by the last one, and a pop returns the cheapest entry
-    with the lowest slot (its tree is descended to the left on equal values). Here the slots are
-    grouped in blocks of ``_BLOCK`` with each block's minimum: a pop takes the first block
-    holding the smallest minimum and the first slot in it holding that value, then recomputes
-    the minima of the two blocks it changed; a push or a lowering only lowers a block minimum.
+    with the lowest slot (its tree is descended to the left on equal values). The slots are kept
+    as such (``leaf``, ``refs``, ``xref``); the cheapest entry is found through bins of cost
+    (a bucket queue, as Dial's algorithm): every queued cell is in the doubly linked list
+    (``heads``, ``nxt``, ``prv``) of bin ``int(cost * _BIN_SCALE) % _N_BINS``. Costs are popped
+    in non-decreasing order and a queued cost is at most the last popped one plus the longest
+    step, so the queue spans fewer than ``_N_BINS`` bins and the first non-empty bin from the
+    last popped one holds the cheapest cost; a pop takes, within that bin, the entry of least
+    ``(cost, slot)``: the cheapest entry with the lowest slot, as the heap.
 
     Parameters
     ----------
@@ -155,9 +164,11 @@ def _dijkstra(
     cum, back, xref : (>= P,) float64, int8, int32
         Workspace, all ``inf``, ``-2`` and ``-1`` on entry: settled cost, index of the offset
         that reached the cell (``-1`` at the start), slot of a queued cell.
-    leaf, bmin, refs : (>= P,) float64, (>= P / _BLOCK,) float64, (>= P,) int32
-        The queue, ``inf``, ``inf`` and anything on entry: the value in each slot, each block's
-        minimum, the cell in each slot.
+    leaf, refs : (>= P,) float64, (>= P,) int32
+        The slots, ``inf`` and anything on entry: the cost in each slot, the cell in each slot.
+    heads, nxt, prv : (_N_BINS,) int32, (>= P,) int32, (>= P,) int32
+        The bins, ``heads`` all ``-1`` on entry: first cell of each bin's list, and the next
+        and previous cell of a queued cell in its bin (``-1``: none).
     touched : (>= P,) int64
         Receives every cell reached.
     settled : (>= P,) uint8
@@ -167,31 +178,47 @@ def _dijkstra(
     -------
     int
         Number of cells written to ``touched``. ``cum``, ``back`` and ``settled`` hold the
-        search (reset them on those cells with :func:`_clear`); ``xref``, ``leaf`` and ``bmin``
+        search (reset them on those cells with :func:`_clear`); ``xref``, ``leaf`` and ``heads``
         are clean again.
     """
     inf = np.inf
+    mask = _N_BINS - 1
     back[start] = -1
     leaf[0] = 0.0
-    bmin[0] = 0.0
     refs[0] = start
     xref[start] = 0
+    heads[0] = start
+    nxt[start] = -1
+    prv[start] = -1
     count = 1
     touched[0] = start
     n_touched = 1
+    cur = 0  # bin of the last popped cost (costs are popped in non-decreasing order)
     while count > 0:
-        nbk = (count + _BLOCK - 1) // _BLOCK
-        best = 0
-        v = bmin[0]
-        for bk in range(1, nbk):
-            if bmin[bk] < v:
-                v = bmin[bk]
-                best = bk
-        slot = best * _BLOCK
-        while leaf[slot] != v:
-            slot += 1
-        cumcost = v
-        index = refs[slot]
+        b = cur & mask
+        while heads[b] == -1:
+            cur += 1
+            b = cur & mask
+        index = heads[b]
+        slot = xref[index]
+        cumcost = leaf[slot]
+        c = nxt[index]
+        while c != -1:  # least (cost, slot) in the bin
+            sl = xref[c]
+            v = leaf[sl]
+            if v < cumcost or (v == cumcost and sl < slot):
+                index = c
+                slot = sl
+                cumcost = v
+            c = nxt[c]
+        p = prv[index]
+        q = nxt[index]
+        if p == -1:
+            heads[b] = q
+        else:
+            nxt[p] = q
+        if q != -1:
+            prv[q] = p
         last = count - 1
         xref[refs[last]] = slot
         xref[index] = -1
@@ -199,19 +226,6 @@ def _dijkstra(
         refs[slot] = refs[last]
         leaf[last] = inf
         count -= 1
-        b0 = slot - slot % _BLOCK
-        m = leaf[b0]
-        for j in range(b0 + 1, b0 + _BLOCK):
-            if leaf[j] < m:
-                m = leaf[j]
-        bmin[b0 // _BLOCK] = m
-        b1 = last - last % _BLOCK
-        if b1 != b0:
-            m = leaf[b1]
-            for j in range(b1 + 1, b1 + _BLOCK):
-                if leaf[j] < m:
-                    m = leaf[j]
-            bmin[b1 // _BLOCK] = m
         if cumcost * scale > max_cost:
             break
         cum[index] = cumcost
@@ -225,26 +239,47 @@ def _dijkstra(
             new_cum = cumcost + length[k]
             s = xref[nb]
             if s != -1:
-                if leaf[s] > new_cum:
+                old = leaf[s]
+                if old > new_cum:
                     leaf[s] = new_cum
-                    if new_cum < bmin[s // _BLOCK]:
-                        bmin[s // _BLOCK] = new_cum
+                    b_old = int(old * _BIN_SCALE) & mask
+                    b_new = int(new_cum * _BIN_SCALE) & mask
+                    if b_old != b_new:  # move to the new cost's bin
+                        p = prv[nb]
+                        q = nxt[nb]
+                        if p == -1:
+                            heads[b_old] = q
+                        else:
+                            nxt[p] = q
+                        if q != -1:
+                            prv[q] = p
+                        h = heads[b_new]
+                        nxt[nb] = h
+                        prv[nb] = -1
+                        if h != -1:
+                            prv[h] = nb
+                        heads[b_new] = nb
                     back[nb] = k
             else:
                 leaf[count] = new_cum
-                if new_cum < bmin[count // _BLOCK]:
-                    bmin[count // _BLOCK] = new_cum
                 refs[count] = nb
                 xref[nb] = count
                 count += 1
+                b_new = int(new_cum * _BIN_SCALE) & mask
+                h = heads[b_new]
+                nxt[nb] = h
+                prv[nb] = -1
+                if h != -1:
+                    prv[h] = nb
+                heads[b_new] = nb
                 back[nb] = k
                 touched[n_touched] = nb
                 n_touched += 1
     for s in range(count):
         xref[refs[s]] = -1
         leaf[s] = inf
-    for bk in range((count + _BLOCK - 1) // _BLOCK):
-        bmin[bk] = inf
+    for b in range(_N_BINS):
+        heads[b] = -1
     return n_touched
 
 
@@ -304,11 +339,11 @@ class _Workspace(threading.local):
         self.xref = np.full(size, -1, dtype=np.int32)
         self.settled = np.zeros(size, dtype=np.uint8)
         self.touched = np.empty(size, dtype=np.int64)
-        # whole blocks of slots, so a block-minimum scan never reads past the end
-        n_blocks = size // _BLOCK + 1
-        self.leaf = np.full(n_blocks * _BLOCK, np.inf)
-        self.bmin = np.full(n_blocks, np.inf)
-        self.refs = np.empty(n_blocks * _BLOCK, dtype=np.int32)
+        self.leaf = np.full(size, np.inf)
+        self.refs = np.empty(size, dtype=np.int32)
+        self.heads = np.full(_N_BINS, -1, dtype=np.int32)
+        self.nxt = np.empty(size, dtype=np.int32)
+        self.prv = np.empty(size, dtype=np.int32)
 
     def fit(self, size: int) -> _Workspace:
         if size > self.size:
@@ -379,8 +414,10 @@ class _Grid:
             ws.back,
             ws.xref,
             ws.leaf,
-            ws.bmin,
             ws.refs,
+            ws.heads,
+            ws.nxt,
+            ws.prv,
             ws.touched,
             ws.settled,
         )
@@ -556,8 +593,10 @@ def _paths(
     back,
     xref,
     leaf,
-    bmin,
     refs,
+    heads,
+    nxt,
+    prv,
     touched,
     settled,
 ):
@@ -611,8 +650,10 @@ def _paths(
             back,
             xref,
             leaf,
-            bmin,
             refs,
+            heads,
+            nxt,
+            prv,
             touched,
             settled,
         )
@@ -680,8 +721,10 @@ def geodesic_paths(
         ws.back,
         ws.xref,
         ws.leaf,
-        ws.bmin,
         ws.refs,
+        ws.heads,
+        ws.nxt,
+        ws.prv,
         ws.touched,
         ws.settled,
     )
