@@ -21,7 +21,9 @@ Reference: CrowdNav's env (``crowd_sim.py``, Python-RVO2 humans) manages about 2
 constant.
 
 Run: ``python benchmarks/env_throughput.py [--seconds 1] [--reps 3] [--humans 5 10 20]
-[--settings crowd crowd+env] [--compare-skimage]`` (one core: ``taskset -c 0``).
+[--settings crowd crowd+env] [--compare-skimage]`` (one core: ``taskset -c 0``). To compare
+commits on a shared machine, run each commit's copy of this script with its ``src`` first on
+``PYTHONPATH``, alternately and more than once (``docs/env.md``, "Layout resets, second pass").
 """
 
 from __future__ import annotations
