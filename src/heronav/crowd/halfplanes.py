@@ -31,7 +31,7 @@ def _right_tangent(rx, ry, dist_sq, radius):
     return (rx * leg + ry * radius) / dist_sq, (-rx * radius + ry * leg) / dist_sq
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _cutoff_circle_line(vx, vy, cx, cy, r_scaled, n, qx, qy, dx, dy):
     """Write line ``n`` projecting ``v`` on the cut-off circle of centre ``c`` and radius
     ``r_scaled``; returns 1, or 0 when ``v`` is the centre (no direction: RVO2 gives NaN)."""
@@ -49,7 +49,7 @@ def _cutoff_circle_line(vx, vy, cx, cy, r_scaled, n, qx, qy, dx, dy):
     return 1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def obstacle_lines(px, py, vx, vy, radius, tau_o, neigh, n_neigh, obs_f, obs_i, qx, qy, dx, dy):
     """Append the obstacle half-planes of one agent to ``q*``/``d*``; returns the line count.
 
@@ -216,15 +216,15 @@ def obstacle_lines(px, py, vx, vy, radius, tau_o, neigh, n_neigh, obs_f, obs_i, 
     return n
 
 
-@njit(cache=True, error_model="numpy")
-def agent_line(px, py, vx, vy, r, ox, oy, ovx, ovy, orad, tau, dt, alpha):
-    """The half-plane of one agent toward one neighbour, ``(ok, qx, qy, dx, dy)``.
+@njit(cache=True, inline="always", error_model="numpy")
+def agent_u(px, py, vx, vy, r, ox, oy, ovx, ovy, orad, tau, dt):
+    """RVO2's ``u`` and line direction of one agent toward one neighbour, ``(ok, ux, uy, dx, dy)``.
 
     ``u`` is the smallest change of relative velocity that avoids collision within ``tau`` (with
-    ``dt`` in place of ``tau`` when the two already overlap); the line passes through
-    ``v + alpha * u`` with normal along ``u``. RVO2: ``alpha = 0.5``. Nash split (Eq. 3-4):
-    ``alpha = alpha(i, j)``, and ``alpha(i, j) + alpha(j, i) = 1`` gives ``dv_i + dv_j = u``.
-    ``ok`` is False only for coincident agents with equal velocities (RVO2 divides by zero).
+    ``dt`` in place of ``tau`` when the two already overlap); the direction is that of the ORCA
+    line. ``ok`` is False only for coincident agents with equal velocities (RVO2 divides by
+    zero). Swapping the two agents negates every input difference, and (round-to-nearest being
+    symmetric) so exactly ``u`` and the direction: the kernel computes a pair once.
     """
     rpx = ox - px
     rpy = oy - py
@@ -273,4 +273,19 @@ def agent_line(px, py, vx, vy, r, ox, oy, ovx, ovy, orad, tau, dt, alpha):
         ldy = -uwx
         ux = (cr * inv_dt - w_len) * uwx
         uy = (cr * inv_dt - w_len) * uwy
-    return True, vx + alpha * ux, vy + alpha * uy, ldx, ldy
+    return True, ux, uy, ldx, ldy
+
+
+@njit(cache=True, error_model="numpy")
+def agent_line(px, py, vx, vy, r, ox, oy, ovx, ovy, orad, tau, dt, alpha):
+    """The half-plane of one agent toward one neighbour, ``(ok, qx, qy, dx, dy)``.
+
+    The line passes through ``v + alpha * u`` (:func:`agent_u`) with normal along ``u``. RVO2:
+    ``alpha = 0.5``. Nash split (Eq. 3-4): ``alpha = alpha(i, j)``, and
+    ``alpha(i, j) + alpha(j, i) = 1`` gives ``dv_i + dv_j = u``. ``ok`` is False only for
+    coincident agents with equal velocities (RVO2 divides by zero).
+    """
+    ok, ux, uy, ldx, ldy = agent_u(px, py, vx, vy, r, ox, oy, ovx, ovy, orad, tau, dt)
+    if not ok:
+        return False, 0.0, 0.0, 0.0, 0.0
+    return ok, vx + alpha * ux, vy + alpha * uy, ldx, ldy

@@ -21,7 +21,7 @@ from numba import njit
 
 from heronav.crowd._vec import dist_sq_point_segment_inv, left_of
 from heronav.crowd.contact import guard_contacts
-from heronav.crowd.halfplanes import agent_line, obstacle_lines
+from heronav.crowd.halfplanes import agent_u, obstacle_lines
 from heronav.crowd.linear_program import lp2, lp3
 
 TIE_EPS = 1e-9
@@ -31,7 +31,7 @@ Two edges meeting at the vertex nearest to the agent are equidistant; computed t
 endpoint or the projection branch, their float64 distances may differ in the last bits."""
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _tree_before(e1, e2, px, py, obs_f, obs_i):
     """True if RVO2's obstacle-tree query at ``(px, py)`` visits edge ``e1`` before ``e2``.
 
@@ -68,49 +68,76 @@ def _tree_before(e1, e2, px, py, obs_f, obs_i):
 def scratch_sizes(max_cand, max_neighbors, n_agents):
     """Lengths of the float and int work buffers of :func:`_scratch`."""
     cap = max_cand + max_neighbors + 1
-    nf = 8 * cap + (max_cand + 1) + (max_neighbors + 1) + (n_agents + 1)
-    ni = (max_cand + 1) + (max_neighbors + 1) + (n_agents + 1)
+    nn = n_agents * n_agents
+    nf = 8 * cap + (max_cand + 1) + (max_neighbors + 1) + (n_agents + 1) + 5 * nn
+    ni = (max_cand + 1) + (max_neighbors + 1) + (n_agents + 1) + nn + 1
     return nf, ni
 
 
 @njit(cache=True, error_model="numpy")
 def _scratch(max_cand, max_neighbors, n_agents, fbuf, ibuf):
-    """Work arrays as views into two buffers (allocated here if too small)."""
+    """Work arrays as views into two buffers (allocated here if too small).
+
+    The last ``N * N + 1`` ints are the pair stamps and their counter (:func:`env_velocities`):
+    a buffer must start zeroed there (a new one is), and is kept between calls.
+    """
     cap = max_cand + max_neighbors + 1
+    nn = n_agents * n_agents
     nf, ni = scratch_sizes(max_cand, max_neighbors, n_agents)
     if fbuf.size < nf:
         fbuf = np.empty(nf)
     if ibuf.size < ni:
-        ibuf = np.empty(ni, dtype=np.int64)
+        ibuf = np.zeros(ni, dtype=np.int64)
     f0 = 8 * cap
     f1 = f0 + max_cand + 1
     f2 = f1 + max_neighbors + 1
+    f3 = f2 + n_agents + 1
+    f4 = f3 + nn
     i1 = max_cand + 1
     i2 = i1 + max_neighbors + 1
+    i3 = i2 + n_agents + 1
     return (
         fbuf[:f0].reshape((8, cap)),
         fbuf[f0:f1],
         ibuf[:i1],
         fbuf[f1:f2],
         ibuf[i1:i2],
-        fbuf[f2 : f2 + n_agents + 1],
-        ibuf[i2 : i2 + n_agents + 1],
+        fbuf[f2:f3],
+        ibuf[i2:i3],
+        fbuf[f3:f4].reshape((n_agents, n_agents)),
+        fbuf[f4 : f4 + 4 * nn].reshape((nn, 4)),
+        ibuf[i3 : i3 + nn],
+        ibuf[i3 + nn : i3 + nn + 1],
     )
 
 
-@njit(cache=True, error_model="numpy")
-def _selected_neighbours(e, i, pos, flags, nd_sq, max_neighbors, cand_d, cand_id, ag_id):
-    """Agent neighbours without history: gather candidates, then select smallest-first (the
-    first of equals wins, as in RVO2's insertion). Returns the count written to ``ag_id``."""
-    px = pos[e, i, 0]
-    py = pos[e, i, 1]
+@njit(cache=True, inline="always", error_model="numpy")
+def _distances(e, pos, flags, dist):
+    """``dist[i, j]``: squared distance from agent i to agent j of env ``e``, ``inf`` where j
+    takes no part or is invisible and on the diagonal (each pair computed once: ``p_j - p_i``
+    and ``p_i - p_j`` square to the same value)."""
+    n = pos.shape[1]
+    for i in range(n):
+        px = pos[e, i, 0]
+        py = pos[e, i, 1]
+        seen_i = flags[e, i, 0] and flags[e, i, 1]
+        dist[i, i] = math.inf
+        for j in range(i + 1, n):
+            ddx = pos[e, j, 0] - px
+            ddy = pos[e, j, 1] - py
+            d = ddx * ddx + ddy * ddy
+            dist[i, j] = d if flags[e, j, 0] and flags[e, j, 1] else math.inf
+            dist[j, i] = d if seen_i else math.inf
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _selected_neighbours(i, dist, nd_sq, max_neighbors, cand_d, cand_id, ag_id):
+    """Agent neighbours without history: gather candidates from ``dist[i]`` (:func:`_distances`),
+    then select smallest-first (the first of equals wins, as in RVO2's insertion). Returns the
+    count written to ``ag_id``."""
     n_c = 0
-    for j in range(pos.shape[1]):
-        if j == i or not flags[e, j, 0] or not flags[e, j, 1]:
-            continue
-        ddx = pos[e, j, 0] - px
-        ddy = pos[e, j, 1] - py
-        d = ddx * ddx + ddy * ddy
+    for j in range(dist.shape[0]):
+        d = dist[i, j]
         if d < nd_sq:
             cand_d[n_c] = d
             cand_id[n_c] = j
@@ -128,34 +155,30 @@ def _selected_neighbours(e, i, pos, flags, nd_sq, max_neighbors, cand_d, cand_id
     return n_ag
 
 
-@njit(cache=True, error_model="numpy")
-def _ordered_neighbours(e, i, pos, flags, nb_order, nd_sq, max_neighbors, cand_d, cand_id, ag_id):
+@njit(cache=True, inline="always", error_model="numpy")
+def _ordered_neighbours(e, i, dist, nb_order, nd_sq, max_neighbors, cand_d, ag_id):
     """Agent neighbours with history: ``nb_order[e, i]`` lists the other agents by their
-    distance at the previous step; an in-place insertion sort of the new distances in that
-    order is nearly free of moves and its branches predictable. The result equals RVO2's (the
+    distance at the previous step; a stable in-place insertion sort of the new distances
+    (``dist[i]``, :func:`_distances`) in that order is nearly free of moves, and an element
+    not below its predecessor (most) costs one comparison. The result equals RVO2's (the
     nearest within range, ascending) except for the order of exact ties."""
-    px = pos[e, i, 0]
-    py = pos[e, i, 1]
-    m = pos.shape[1] - 1
-    order = nb_order[e, i]
+    m = dist.shape[0] - 1
     for t in range(m):
-        j = order[t]
-        if flags[e, j, 0] and flags[e, j, 1]:
-            ddx = pos[e, j, 0] - px
-            ddy = pos[e, j, 1] - py
-            d = ddx * ddx + ddy * ddy
-        else:
-            d = math.inf
-        k = t
-        while k > 0 and cand_d[k - 1] > d:
-            cand_d[k] = cand_d[k - 1]
-            order[k] = order[k - 1]
-            k -= 1
-        cand_d[k] = d
-        order[k] = j
+        cand_d[t] = dist[i, nb_order[e, i, t]]
+    for t in range(1, m):
+        d = cand_d[t]
+        if cand_d[t - 1] > d:
+            j = nb_order[e, i, t]
+            k = t
+            while k > 0 and cand_d[k - 1] > d:
+                cand_d[k] = cand_d[k - 1]
+                nb_order[e, i, k] = nb_order[e, i, k - 1]
+                k -= 1
+            cand_d[k] = d
+            nb_order[e, i, k] = j
     n_ag = 0
     while n_ag < max_neighbors and n_ag < m and cand_d[n_ag] < nd_sq:
-        ag_id[n_ag] = order[n_ag]
+        ag_id[n_ag] = nb_order[e, i, n_ag]
         n_ag += 1
     return n_ag
 
@@ -188,8 +211,13 @@ def env_velocities(
 
     With ``use_order``, ``nb_order[e, i, :N-1]`` holds agent i's other agents in the order of
     their distance at the previous step, and is updated (:func:`_ordered_neighbours`).
+
+    Agent distances are computed once per pair (:func:`_distances`), and so is RVO2's ``u``
+    (:func:`~heronav.crowd.halfplanes.agent_u`): agent i stores ``u`` and the line direction
+    toward each neighbour ``j > i`` in ``pair[i * N + j]``, stamped in ``stamp`` with this
+    call's count, and j takes both negated (exactly j's own result) when i is its neighbour.
     """
-    lines, ob_d, ob_id, ag_d, ag_id, cand_d, cand_id = scratch
+    lines, ob_d, ob_id, ag_d, ag_id, cand_d, cand_id, dist, pair, stamp, counter = scratch
     qx = lines[0]
     qy = lines[1]
     dx = lines[2]
@@ -210,6 +238,9 @@ def env_velocities(
     ncols = grid_i[lay, 0]
     nrows = grid_i[lay, 1]
     poff = grid_i[lay, 2]
+    cur = counter[0] + 1
+    counter[0] = cur
+    _distances(e, pos, flags, dist)
     for i in range(n_agents):
         if not flags[e, i, 0]:
             out[e, i, 0] = 0.0
@@ -258,13 +289,9 @@ def env_velocities(
                     n_ob += 1
         # -- agent neighbours: the max_neighbors nearest, strictly within neighbor_dist
         if use_order:
-            n_ag = _ordered_neighbours(
-                e, i, pos, flags, nb_order, nd_sq, max_neighbors, cand_d, cand_id, ag_id
-            )
+            n_ag = _ordered_neighbours(e, i, dist, nb_order, nd_sq, max_neighbors, cand_d, ag_id)
         else:
-            n_ag = _selected_neighbours(
-                e, i, pos, flags, nd_sq, max_neighbors, cand_d, cand_id, ag_id
-            )
+            n_ag = _selected_neighbours(i, dist, nd_sq, max_neighbors, cand_d, cand_id, ag_id)
         # -- half-planes: obstacles first, then agents
         n_lines = obstacle_lines(
             px, py, vx, vy, r, tau_o, ob_id, n_ob, obs_f, obs_i, qx, qy, dx, dy
@@ -273,24 +300,38 @@ def env_velocities(
         for k in range(n_ag):
             j = ag_id[k]
             a = alpha[e, i, j] if use_alpha else 0.5
-            ok, lqx, lqy, ldx, ldy = agent_line(
-                px,
-                py,
-                vx,
-                vy,
-                r,
-                pos[e, j, 0],
-                pos[e, j, 1],
-                vel[e, j, 0],
-                vel[e, j, 1],
-                agent_f[e, j, 0],
-                tau,
-                dt,
-                a,
-            )
+            slot = j * n_agents + i
+            if j < i and (stamp[slot] == cur or stamp[slot] == -cur):
+                ok = stamp[slot] > 0
+                ux = -pair[slot, 0]
+                uy = -pair[slot, 1]
+                ldx = -pair[slot, 2]
+                ldy = -pair[slot, 3]
+            else:
+                ok, ux, uy, ldx, ldy = agent_u(
+                    px,
+                    py,
+                    vx,
+                    vy,
+                    r,
+                    pos[e, j, 0],
+                    pos[e, j, 1],
+                    vel[e, j, 0],
+                    vel[e, j, 1],
+                    agent_f[e, j, 0],
+                    tau,
+                    dt,
+                )
+                if j > i:
+                    slot = i * n_agents + j
+                    stamp[slot] = cur if ok else -cur
+                    pair[slot, 0] = ux
+                    pair[slot, 1] = uy
+                    pair[slot, 2] = ldx
+                    pair[slot, 3] = ldy
             if ok:
-                qx[n_lines] = lqx
-                qy[n_lines] = lqy
+                qx[n_lines] = vx + a * ux
+                qy[n_lines] = vy + a * uy
                 dx[n_lines] = ldx
                 dy[n_lines] = ldy
                 n_lines += 1

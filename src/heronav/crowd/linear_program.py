@@ -16,7 +16,7 @@ from heronav.crowd._vec import det
 RVO_EPSILON = 1e-5
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def lp1(qx, qy, dx, dy, line_no, radius, optx, opty, direction_opt, rx, ry):
     """Optimise on line ``line_no`` subject to lines ``0..line_no-1`` and the speed disc.
 
@@ -58,7 +58,7 @@ def lp1(qx, qy, dx, dy, line_no, radius, optx, opty, direction_opt, rx, ry):
     return True, qlx + t * dlx, qly + t * dly
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def lp2(qx, qy, dx, dy, n, radius, optx, opty, direction_opt):
     """Incremental LP over lines ``0..n-1``.
 
@@ -85,7 +85,7 @@ def lp2(qx, qy, dx, dy, n, radius, optx, opty, direction_opt):
     return n, rx, ry
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def lp3(qx, qy, dx, dy, n, num_obst, begin, radius, rx, ry, pqx, pqy, pdx, pdy):
     """Fallback when LP2 fails at line ``begin``: minimise the largest violation of the agent
     lines, the ``num_obst`` obstacle lines staying hard. ``pq*``/``pd*`` are scratch arrays."""
