@@ -94,7 +94,7 @@ class Crowd:
         )
         nf, ni = scratch_sizes(self._packed.max_cand, self.params.max_neighbors, self._pos.shape[1])
         self._work_f = np.empty(nf)
-        self._work_i = np.zeros(ni, dtype=np.int64)
+        self._work_i = np.empty(ni, dtype=np.int64)
         self._n_steps = 1
         e, n = self._pos.shape[:2]
         # neighbour history: the others of each agent, in index order to start with

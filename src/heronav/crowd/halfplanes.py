@@ -217,14 +217,14 @@ def obstacle_lines(px, py, vx, vy, radius, tau_o, neigh, n_neigh, obs_f, obs_i, 
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def agent_u(px, py, vx, vy, r, ox, oy, ovx, ovy, orad, tau, dt):
-    """RVO2's ``u`` and line direction of one agent toward one neighbour, ``(ok, ux, uy, dx, dy)``.
+def agent_line(px, py, vx, vy, r, ox, oy, ovx, ovy, orad, tau, dt, alpha):
+    """The half-plane of one agent toward one neighbour, ``(ok, qx, qy, dx, dy)``.
 
     ``u`` is the smallest change of relative velocity that avoids collision within ``tau`` (with
-    ``dt`` in place of ``tau`` when the two already overlap); the direction is that of the ORCA
-    line. ``ok`` is False only for coincident agents with equal velocities (RVO2 divides by
-    zero). Swapping the two agents negates every input difference, and (round-to-nearest being
-    symmetric) so exactly ``u`` and the direction: the kernel computes a pair once.
+    ``dt`` in place of ``tau`` when the two already overlap); the line passes through
+    ``v + alpha * u`` with normal along ``u``. RVO2: ``alpha = 0.5``. Nash split (Eq. 3-4):
+    ``alpha = alpha(i, j)``, and ``alpha(i, j) + alpha(j, i) = 1`` gives ``dv_i + dv_j = u``.
+    ``ok`` is False only for coincident agents with equal velocities (RVO2 divides by zero).
     """
     rpx = ox - px
     rpy = oy - py
@@ -273,19 +273,4 @@ def agent_u(px, py, vx, vy, r, ox, oy, ovx, ovy, orad, tau, dt):
         ldy = -uwx
         ux = (cr * inv_dt - w_len) * uwx
         uy = (cr * inv_dt - w_len) * uwy
-    return True, ux, uy, ldx, ldy
-
-
-@njit(cache=True, error_model="numpy")
-def agent_line(px, py, vx, vy, r, ox, oy, ovx, ovy, orad, tau, dt, alpha):
-    """The half-plane of one agent toward one neighbour, ``(ok, qx, qy, dx, dy)``.
-
-    The line passes through ``v + alpha * u`` (:func:`agent_u`) with normal along ``u``. RVO2:
-    ``alpha = 0.5``. Nash split (Eq. 3-4): ``alpha = alpha(i, j)``, and
-    ``alpha(i, j) + alpha(j, i) = 1`` gives ``dv_i + dv_j = u``. ``ok`` is False only for
-    coincident agents with equal velocities (RVO2 divides by zero).
-    """
-    ok, ux, uy, ldx, ldy = agent_u(px, py, vx, vy, r, ox, oy, ovx, ovy, orad, tau, dt)
-    if not ok:
-        return False, 0.0, 0.0, 0.0, 0.0
-    return ok, vx + alpha * ux, vy + alpha * uy, ldx, ldy
+    return True, vx + alpha * ux, vy + alpha * uy, ldx, ldy

@@ -21,7 +21,7 @@ from numba import njit
 
 from heronav.crowd._vec import dist_sq_point_segment_inv, left_of
 from heronav.crowd.contact import guard_contacts
-from heronav.crowd.halfplanes import agent_u, obstacle_lines
+from heronav.crowd.halfplanes import agent_line, obstacle_lines
 from heronav.crowd.linear_program import lp2, lp3
 
 TIE_EPS = 1e-9
@@ -69,33 +69,27 @@ def scratch_sizes(max_cand, max_neighbors, n_agents):
     """Lengths of the float and int work buffers of :func:`_scratch`."""
     cap = max_cand + max_neighbors + 1
     nn = n_agents * n_agents
-    nf = 8 * cap + (max_cand + 1) + (max_neighbors + 1) + (n_agents + 1) + 5 * nn
-    ni = (max_cand + 1) + (max_neighbors + 1) + (n_agents + 1) + nn + 1
+    nf = 8 * cap + (max_cand + 1) + (max_neighbors + 1) + (n_agents + 1) + nn
+    ni = (max_cand + 1) + (max_neighbors + 1) + (n_agents + 1)
     return nf, ni
 
 
 @njit(cache=True, error_model="numpy")
 def _scratch(max_cand, max_neighbors, n_agents, fbuf, ibuf):
-    """Work arrays as views into two buffers (allocated here if too small).
-
-    The last ``N * N + 1`` ints are the pair stamps and their counter (:func:`env_velocities`):
-    a buffer must start zeroed there (a new one is), and is kept between calls.
-    """
+    """Work arrays as views into two buffers (allocated here if too small)."""
     cap = max_cand + max_neighbors + 1
     nn = n_agents * n_agents
     nf, ni = scratch_sizes(max_cand, max_neighbors, n_agents)
     if fbuf.size < nf:
         fbuf = np.empty(nf)
     if ibuf.size < ni:
-        ibuf = np.zeros(ni, dtype=np.int64)
+        ibuf = np.empty(ni, dtype=np.int64)
     f0 = 8 * cap
     f1 = f0 + max_cand + 1
     f2 = f1 + max_neighbors + 1
     f3 = f2 + n_agents + 1
-    f4 = f3 + nn
     i1 = max_cand + 1
     i2 = i1 + max_neighbors + 1
-    i3 = i2 + n_agents + 1
     return (
         fbuf[:f0].reshape((8, cap)),
         fbuf[f0:f1],
@@ -103,11 +97,8 @@ def _scratch(max_cand, max_neighbors, n_agents, fbuf, ibuf):
         fbuf[f1:f2],
         ibuf[i1:i2],
         fbuf[f2:f3],
-        ibuf[i2:i3],
-        fbuf[f3:f4].reshape((n_agents, n_agents)),
-        fbuf[f4 : f4 + 4 * nn].reshape((nn, 4)),
-        ibuf[i3 : i3 + nn],
-        ibuf[i3 + nn : i3 + nn + 1],
+        ibuf[i2 : i2 + n_agents + 1],
+        fbuf[f3 : f3 + nn].reshape((n_agents, n_agents)),
     )
 
 
@@ -211,13 +202,9 @@ def env_velocities(
 
     With ``use_order``, ``nb_order[e, i, :N-1]`` holds agent i's other agents in the order of
     their distance at the previous step, and is updated (:func:`_ordered_neighbours`).
-
-    Agent distances are computed once per pair (:func:`_distances`), and so is RVO2's ``u``
-    (:func:`~heronav.crowd.halfplanes.agent_u`): agent i stores ``u`` and the line direction
-    toward each neighbour ``j > i`` in ``pair[i * N + j]``, stamped in ``stamp`` with this
-    call's count, and j takes both negated (exactly j's own result) when i is its neighbour.
+    Agent distances are computed once per pair (:func:`_distances`).
     """
-    lines, ob_d, ob_id, ag_d, ag_id, cand_d, cand_id, dist, pair, stamp, counter = scratch
+    lines, ob_d, ob_id, ag_d, ag_id, cand_d, cand_id, dist = scratch
     qx = lines[0]
     qy = lines[1]
     dx = lines[2]
@@ -238,8 +225,6 @@ def env_velocities(
     ncols = grid_i[lay, 0]
     nrows = grid_i[lay, 1]
     poff = grid_i[lay, 2]
-    cur = counter[0] + 1
-    counter[0] = cur
     _distances(e, pos, flags, dist)
     for i in range(n_agents):
         if not flags[e, i, 0]:
@@ -300,38 +285,24 @@ def env_velocities(
         for k in range(n_ag):
             j = ag_id[k]
             a = alpha[e, i, j] if use_alpha else 0.5
-            slot = j * n_agents + i
-            if j < i and (stamp[slot] == cur or stamp[slot] == -cur):
-                ok = stamp[slot] > 0
-                ux = -pair[slot, 0]
-                uy = -pair[slot, 1]
-                ldx = -pair[slot, 2]
-                ldy = -pair[slot, 3]
-            else:
-                ok, ux, uy, ldx, ldy = agent_u(
-                    px,
-                    py,
-                    vx,
-                    vy,
-                    r,
-                    pos[e, j, 0],
-                    pos[e, j, 1],
-                    vel[e, j, 0],
-                    vel[e, j, 1],
-                    agent_f[e, j, 0],
-                    tau,
-                    dt,
-                )
-                if j > i:
-                    slot = i * n_agents + j
-                    stamp[slot] = cur if ok else -cur
-                    pair[slot, 0] = ux
-                    pair[slot, 1] = uy
-                    pair[slot, 2] = ldx
-                    pair[slot, 3] = ldy
+            ok, lqx, lqy, ldx, ldy = agent_line(
+                px,
+                py,
+                vx,
+                vy,
+                r,
+                pos[e, j, 0],
+                pos[e, j, 1],
+                vel[e, j, 0],
+                vel[e, j, 1],
+                agent_f[e, j, 0],
+                tau,
+                dt,
+                a,
+            )
             if ok:
-                qx[n_lines] = vx + a * ux
-                qy[n_lines] = vy + a * uy
+                qx[n_lines] = lqx
+                qy[n_lines] = lqy
                 dx[n_lines] = ldx
                 dy[n_lines] = ldy
                 n_lines += 1
