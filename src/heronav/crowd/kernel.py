@@ -74,7 +74,7 @@ def scratch_sizes(max_cand, max_neighbors, n_agents):
     return nf, ni
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _scratch(max_cand, max_neighbors, n_agents, fbuf, ibuf):
     """Work arrays as views into two buffers (allocated here if too small)."""
     cap = max_cand + max_neighbors + 1
@@ -370,7 +370,7 @@ def orca_batch(
         )
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def pref_toward_goals(pos, goals, agent_f, flags, pref):
     """CrowdNav's preferred velocity: ``g - p``, scaled to ``pref_speed`` when longer."""
     for e in range(pos.shape[0]):
@@ -389,7 +389,7 @@ def pref_toward_goals(pos, goals, agent_f, flags, pref):
             pref[e, i, 1] = gy
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def advance(
     state,
     agent_f,
