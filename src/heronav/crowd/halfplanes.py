@@ -32,21 +32,19 @@ def _right_tangent(rx, ry, dist_sq, radius):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _cutoff_circle_line(vx, vy, cx, cy, r_scaled, n, qx, qy, dx, dy):
-    """Write line ``n`` projecting ``v`` on the cut-off circle of centre ``c`` and radius
-    ``r_scaled``; returns 1, or 0 when ``v`` is the centre (no direction: RVO2 gives NaN)."""
+def _cutoff_circle_line(vx, vy, cx, cy, r_scaled):
+    """The line projecting ``v`` on the cut-off circle of centre ``c`` and radius ``r_scaled``,
+    ``(ok, qx, qy, dx, dy)``; ``ok`` is False when ``v`` is the centre (no direction: RVO2
+    gives NaN). Scalars only: an inlined helper taking the line arrays costs NRT reference
+    counting of each array at every call (measured)."""
     wx = vx - cx
     wy = vy - cy
     wl = math.sqrt(wx * wx + wy * wy)
     if wl == 0.0:
-        return 0
+        return False, 0.0, 0.0, 0.0, 0.0
     wx /= wl
     wy /= wl
-    dx[n] = wy
-    dy[n] = -wx
-    qx[n] = cx + r_scaled * wx
-    qy[n] = cy + r_scaled * wy
-    return 1
+    return True, cx + r_scaled * wx, cy + r_scaled * wy, wy, -wx
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -169,10 +167,22 @@ def obstacle_lines(px, py, vx, vy, radius, tau_o, neigh, n_neigh, obs_f, obs_i, 
         t_left = (vx - clx) * llx + (vy - cly) * lly
         t_right = (vx - crx) * rlx + (vy - cry) * rly
         if (t < 0.0 and t_left < 0.0) or (same and t_left < 0.0 and t_right < 0.0):
-            n += _cutoff_circle_line(vx, vy, clx, cly, radius * inv, n, qx, qy, dx, dy)
+            ok, lqx, lqy, ldx, ldy = _cutoff_circle_line(vx, vy, clx, cly, radius * inv)
+            if ok:
+                qx[n] = lqx
+                qy[n] = lqy
+                dx[n] = ldx
+                dy[n] = ldy
+                n += 1
             continue
         elif t > 1.0 and t_right < 0.0:
-            n += _cutoff_circle_line(vx, vy, crx, cry, radius * inv, n, qx, qy, dx, dy)
+            ok, lqx, lqy, ldx, ldy = _cutoff_circle_line(vx, vy, crx, cry, radius * inv)
+            if ok:
+                qx[n] = lqx
+                qy[n] = lqy
+                dx[n] = ldx
+                dy[n] = ldy
+                n += 1
             continue
         inf = math.inf
         if t < 0.0 or t > 1.0 or same:

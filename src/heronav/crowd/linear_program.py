@@ -17,53 +17,17 @@ RVO_EPSILON = 1e-5
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def lp1(qx, qy, dx, dy, line_no, radius, optx, opty, direction_opt, rx, ry):
-    """Optimise on line ``line_no`` subject to lines ``0..line_no-1`` and the speed disc.
-
-    Returns ``(ok, x, y)``; on failure ``(x, y)`` is the unchanged ``(rx, ry)``.
-    """
-    qlx = qx[line_no]
-    qly = qy[line_no]
-    dlx = dx[line_no]
-    dly = dy[line_no]
-    dot = qlx * dlx + qly * dly
-    disc = dot * dot + radius * radius - (qlx * qlx + qly * qly)
-    if disc < 0.0:
-        return False, rx, ry
-    sq = math.sqrt(disc)
-    t_left = -dot - sq
-    t_right = -dot + sq
-    for i in range(line_no):
-        den = det(dlx, dly, dx[i], dy[i])
-        num = det(dx[i], dy[i], qlx - qx[i], qly - qy[i])
-        if abs(den) <= RVO_EPSILON:
-            if num < 0.0:
-                return False, rx, ry
-            continue
-        t = num / den
-        if den >= 0.0:
-            t_right = min(t_right, t)
-        else:
-            t_left = max(t_left, t)
-        if t_left > t_right:
-            return False, rx, ry
-    if direction_opt:
-        t = t_right if optx * dlx + opty * dly > 0.0 else t_left
-    else:
-        t = dlx * (optx - qlx) + dly * (opty - qly)
-        if t < t_left:
-            t = t_left
-        elif t > t_right:
-            t = t_right
-    return True, qlx + t * dlx, qly + t * dly
-
-
-@njit(cache=True, inline="always", error_model="numpy")
 def lp2(qx, qy, dx, dy, n, radius, optx, opty, direction_opt):
     """Incremental LP over lines ``0..n-1``.
 
     Returns ``(fail, x, y)``: ``fail == n`` on success, else the index of the first line that
     could not be satisfied, with ``(x, y)`` the point reached before it.
+
+    A violated line ``i`` is handled by RVO2's ``linearProgram1``, written out in the loop:
+    optimise on line ``i`` subject to lines ``0..i-1`` and the speed disc. The loops here and
+    in :func:`lp3` have no ``break``, ``continue`` or ``return`` (flags skip the rest) and no
+    inlined call taking the line arrays: with either, numba keeps the reference counting of
+    the arrays in the compiled kernel, about 35 ns per call (measured).
     """
     if direction_opt:
         rx = optx * radius
@@ -75,14 +39,49 @@ def lp2(qx, qy, dx, dy, n, radius, optx, opty, direction_opt):
     else:
         rx = optx
         ry = opty
-    for i in range(n):
-        if det(dx[i], dy[i], qx[i] - rx, qy[i] - ry) > 0.0:
-            ok, nx, ny = lp1(qx, qy, dx, dy, i, radius, optx, opty, direction_opt, rx, ry)
-            if not ok:
-                return i, rx, ry
-            rx = nx
-            ry = ny
-    return n, rx, ry
+    fail = n
+    for line_no in range(n):
+        if fail == n and det(dx[line_no], dy[line_no], qx[line_no] - rx, qy[line_no] - ry) > 0.0:
+            # linearProgram1 on line_no
+            qlx = qx[line_no]
+            qly = qy[line_no]
+            dlx = dx[line_no]
+            dly = dy[line_no]
+            dot = qlx * dlx + qly * dly
+            disc = dot * dot + radius * radius - (qlx * qlx + qly * qly)
+            ok = disc >= 0.0
+            sq = math.sqrt(disc) if ok else 0.0
+            t_left = -dot - sq
+            t_right = -dot + sq
+            for i in range(line_no):
+                if ok:
+                    den = det(dlx, dly, dx[i], dy[i])
+                    num = det(dx[i], dy[i], qlx - qx[i], qly - qy[i])
+                    if abs(den) <= RVO_EPSILON:
+                        if num < 0.0:
+                            ok = False
+                    else:
+                        t = num / den
+                        if den >= 0.0:
+                            t_right = min(t_right, t)
+                        else:
+                            t_left = max(t_left, t)
+                        if t_left > t_right:
+                            ok = False
+            if ok:
+                if direction_opt:
+                    t = t_right if optx * dlx + opty * dly > 0.0 else t_left
+                else:
+                    t = dlx * (optx - qlx) + dly * (opty - qly)
+                    if t < t_left:
+                        t = t_left
+                    elif t > t_right:
+                        t = t_right
+                rx = qlx + t * dlx
+                ry = qly + t * dly
+            else:
+                fail = line_no
+    return fail, rx, ry
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -101,23 +100,23 @@ def lp3(qx, qy, dx, dy, n, num_obst, begin, radius, rx, ry, pqx, pqy, pdx, pdy):
                 m += 1
             for j in range(num_obst, i):
                 determinant = det(dx[i], dy[i], dx[j], dy[j])
-                if abs(determinant) <= RVO_EPSILON:
-                    if dx[i] * dx[j] + dy[i] * dy[j] > 0.0:
-                        continue
-                    px = 0.5 * (qx[i] + qx[j])
-                    py = 0.5 * (qy[i] + qy[j])
-                else:
-                    s = det(dx[j], dy[j], qx[i] - qx[j], qy[i] - qy[j]) / determinant
-                    px = qx[i] + s * dx[i]
-                    py = qy[i] + s * dy[i]
-                ddx = dx[j] - dx[i]
-                ddy = dy[j] - dy[i]
-                inv = 1.0 / math.sqrt(ddx * ddx + ddy * ddy)
-                pqx[m] = px
-                pqy[m] = py
-                pdx[m] = ddx * inv
-                pdy[m] = ddy * inv
-                m += 1
+                parallel = abs(determinant) <= RVO_EPSILON
+                if not parallel or dx[i] * dx[j] + dy[i] * dy[j] <= 0.0:
+                    if parallel:
+                        px = 0.5 * (qx[i] + qx[j])
+                        py = 0.5 * (qy[i] + qy[j])
+                    else:
+                        s = det(dx[j], dy[j], qx[i] - qx[j], qy[i] - qy[j]) / determinant
+                        px = qx[i] + s * dx[i]
+                        py = qy[i] + s * dy[i]
+                    ddx = dx[j] - dx[i]
+                    ddy = dy[j] - dy[i]
+                    inv = 1.0 / math.sqrt(ddx * ddx + ddy * ddy)
+                    pqx[m] = px
+                    pqy[m] = py
+                    pdx[m] = ddx * inv
+                    pdy[m] = ddy * inv
+                    m += 1
             fail, nx, ny = lp2(pqx, pqy, pdx, pdy, m, radius, -dy[i], dx[i], True)
             if fail >= m:
                 rx = nx
