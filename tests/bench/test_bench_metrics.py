@@ -102,3 +102,15 @@ def test_eval_cli_json_and_outputs(tmp_path, capsys):
     assert out["sr"] + out["cp"] + out["timeout"] == pytest.approx(1.0)
     assert len(read_rows(tmp_path / "episodes.csv")) == 8
     assert (tmp_path / "config.yaml").exists()
+
+
+def test_eval_cli_validation_seeds(tmp_path, capsys):
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers())
+    args = parser.parse_args(
+        ["eval", "--policy", "orca", "--episodes", "3", "--seeds", "val", "--seed", "200",
+         "--json", "--out", str(tmp_path)]
+    )  # fmt: skip
+    assert args.func(args) == 0
+    seeds = [int(r["seed"]) for r in read_rows(tmp_path / "episodes.csv")]
+    assert seeds == episode_seeds("val", 3, 200) == [1_000_200, 1_000_201, 1_000_202]

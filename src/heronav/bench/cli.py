@@ -59,7 +59,10 @@ def register(subparsers: Any) -> None:
     p = subparsers.add_parser("eval", help="evaluate a classical policy on the test seeds")
     _add_common(p)
     p.add_argument("--episodes", type=int, default=500)
-    p.add_argument("--seed", type=int, default=0, help="first test episode index")
+    p.add_argument("--seed", type=int, default=0, help="first episode index")
+    p.add_argument("--seeds", choices=["test", "val"], default="test",
+                   help="episode seed list: the test seeds, or the validation seeds (choosing "
+                        "among checkpoints without looking at the test seeds)")  # fmt: skip
     p.add_argument("--envs", type=int, default=16, help="sub-envs stepped together")
     p.add_argument("--out", default=None, help="directory for episodes.csv, config.yaml, summary")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -101,7 +104,7 @@ def run_eval(args: argparse.Namespace) -> int:
     from heronav.bench.seeds import episode_seeds
 
     cfg = _config(args)
-    seeds = episode_seeds("test", args.episodes, args.seed)
+    seeds = episode_seeds(args.seeds, args.episodes, args.seed)
     policy, cfg = _policy(args, cfg)
     rows = evaluate(policy, cfg, seeds, n_env=args.envs, progress=not args.json)
     s = summarize(rows)
