@@ -24,10 +24,10 @@ def lp2(qx, qy, dx, dy, n, radius, optx, opty, direction_opt):
     could not be satisfied, with ``(x, y)`` the point reached before it.
 
     A violated line ``i`` is handled by RVO2's ``linearProgram1``, written out in the loop:
-    optimise on line ``i`` subject to lines ``0..i-1`` and the speed disc. The loops here and
-    in :func:`lp3` have no ``break``, ``continue`` or ``return`` (flags skip the rest) and no
-    inlined call taking the line arrays: with either, numba keeps the reference counting of
-    the arrays in the compiled kernel, about 35 ns per call (measured).
+    optimise on line ``i`` subject to lines ``0..i-1`` and the speed disc. No early
+    ``return`` in the loops (flags skip the rest) and no inlined call there: with them (RVO2's
+    form), numba kept the reference counting of the line arrays in the kernel, 8 NRT calls per
+    agent (``docs/decisions.md``, "Compiled kernel").
     """
     if direction_opt:
         rx = optx * radius
