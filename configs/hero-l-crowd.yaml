@@ -16,7 +16,7 @@ il:
   successful_only: false
   lr: 0.001
 rl:
-  episodes: 3000
+  episodes: 7000
   n_env: 16
   lr: 0.00025
   batch_size: 64

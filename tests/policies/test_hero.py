@@ -297,3 +297,19 @@ def test_compiled_adjacency_equals_the_social_channel_graph():
     )  # fmt: skip
     want = SocialChannel.adjacency(c.node_pos, mask[:, None].expand(e, a, n))
     assert c.adj is not None and torch.allclose(c.adj, want, atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("kind", "variant"), [("crowd", "l"), ("crowd+env", "l"), ("crowd+env", "g")]
+)
+def test_shipped_checkpoints_load_and_decide(kind, variant):
+    from heronav.policies.lookahead import shipped_checkpoint
+
+    model, env_cfg, info = load_checkpoint(shipped_checkpoint(kind, variant))
+    assert env_cfg.scenario.kind == kind
+    assert model.cfg.map_source == ("local" if variant == "l" else "cumulative")
+    assert 0.0 <= info["val"]["sr"] <= 1.0 and info["episodes"] > 0
+    pol = HeroPolicy(model, env_cfg)
+    sim, st = _world(env_cfg, n_env=2, steps=2)
+    q = pol.q_values(sim, st, pol.observe(sim, st))
+    assert q.shape == (2, 126) and np.isfinite(q).all()
