@@ -166,17 +166,11 @@ def obstacle_lines(px, py, vx, vy, radius, tau_o, neigh, n_neigh, obs_f, obs_i, 
             t = ((vx - clx) * cvx + (vy - cly) * cvy) / (cvx * cvx + cvy * cvy)
         t_left = (vx - clx) * llx + (vy - cly) * lly
         t_right = (vx - crx) * rlx + (vy - cry) * rly
-        if (t < 0.0 and t_left < 0.0) or (same and t_left < 0.0 and t_right < 0.0):
-            ok, lqx, lqy, ldx, ldy = _cutoff_circle_line(vx, vy, clx, cly, radius * inv)
-            if ok:
-                qx[n] = lqx
-                qy[n] = lqy
-                dx[n] = ldx
-                dy[n] = ldy
-                n += 1
-            continue
-        elif t > 1.0 and t_right < 0.0:
-            ok, lqx, lqy, ldx, ldy = _cutoff_circle_line(vx, vy, crx, cry, radius * inv)
+        # the velocity projects on the left cut-off circle, else on the right one
+        on_left = (t < 0.0 and t_left < 0.0) or (same and t_left < 0.0 and t_right < 0.0)
+        if on_left or (t > 1.0 and t_right < 0.0):
+            ccx, ccy = (clx, cly) if on_left else (crx, cry)
+            ok, lqx, lqy, ldx, ldy = _cutoff_circle_line(vx, vy, ccx, ccy, radius * inv)
             if ok:
                 qx[n] = lqx
                 qy[n] = lqy
