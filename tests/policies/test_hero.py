@@ -223,10 +223,16 @@ def test_checkpoint_round_trip(tmp_path):
         load_checkpoint(tmp_path / "missing.pt")
 
 
+def _rotate(xy: torch.Tensor, angle: torch.Tensor) -> torch.Tensor:
+    """World vectors ``xy [..., 2]`` in a frame turned by ``angle [...]`` (the reference)."""
+    c, s = torch.cos(angle)[..., None], torch.sin(angle)[..., None]
+    x, y = xy[..., :1], xy[..., 1:]
+    return torch.cat((c * x + s * y, -s * x + c * y), dim=-1)
+
+
 @pytest.mark.parametrize("motion", [False, True])
 def test_node_inputs_equal_goal_frame_tensor_formulas(motion):
     from heronav.policies.hero_features import node_inputs
-    from heronav.policies.hero_net import goal_frame_angle, rotate
 
     g = torch.Generator().manual_seed(0)
     e, a, n, k1 = 2, 9, 4, 5
@@ -239,16 +245,16 @@ def test_node_inputs_equal_goal_frame_tensor_formulas(motion):
         robot_radius=0.3, v_pref=1.0, human_radius=0.25, motion=motion,
     )  # fmt: skip
     d = goal[:, None] - pos
-    ang = goal_frame_angle(d[..., 0], d[..., 1])
+    ang = torch.atan2(d[..., 1], d[..., 0])  # the goal frame's x axis
     assert torch.allclose(angle, ang, atol=1e-6)
     assert torch.allclose(robot[..., 0], d.norm(dim=-1), atol=1e-5)
-    vg = rotate(vel, ang) if motion else torch.zeros(e, a, 2)
+    vg = _rotate(vel, ang) if motion else torch.zeros(e, a, 2)
     assert torch.allclose(robot[..., 1:3], vg, atol=1e-5)
     rh = theta - ang if motion else torch.zeros(e, a)
     assert torch.allclose(robot[..., 6], torch.cos(rh), atol=1e-5)
     assert torch.allclose(robot[..., 5], t_frac) and torch.all(robot[..., 3] == 1.0)
     rel = traj[:, None] - pos[:, :, None, None]
-    want = rotate(rel, ang[..., None, None]).reshape(e, a, n, -1)
+    want = _rotate(rel, ang[..., None, None]).reshape(e, a, n, -1)
     vis = mask[:, None, :, None]
     assert torch.allclose(humans[..., : 2 * k1], torch.where(vis, want, 0.0), atol=1e-5)
     gap = rel[..., 0, :].norm(dim=-1) - 0.55

@@ -316,18 +316,6 @@ class HeroValueNet(nn.Module):
         return self.head(hh).squeeze(-1), hh
 
 
-def goal_frame_angle(dx: torch.Tensor, dy: torch.Tensor) -> torch.Tensor:
-    """Angle of the goal direction (the x axis of CrowdNav's rotated frame)."""
-    return torch.atan2(dy, dx)
-
-
-def rotate(xy: torch.Tensor, angle: torch.Tensor) -> torch.Tensor:
-    """Express world vectors ``xy [..., 2]`` in a frame turned by ``angle [...]``."""
-    c, s = torch.cos(angle)[..., None], torch.sin(angle)[..., None]
-    x, y = xy[..., :1], xy[..., 1:]
-    return torch.cat((c * x + s * y, -s * x + c * y), dim=-1)
-
-
 __all__ = [
     "MIN_EDGE_DISTANCE_M",
     "ROBOT_FEATURES",
@@ -336,6 +324,4 @@ __all__ = [
     "HeroValueNet",
     "MapChannel",
     "SocialChannel",
-    "goal_frame_angle",
-    "rotate",
 ]
