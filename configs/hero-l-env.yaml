@@ -1,22 +1,23 @@
-# HERO-l in furnished layouts (paper Table 1 "Ours-l"): 10 pedestrians with the Nash split,
+# HERO-l in furnished layouts (paper Table 1 "Ours-l"): up to 10 pedestrians (0.2 per m² of free floor) with the Nash split,
 # training layouts only (validation on the validation layouts, tests on the test layouts).
 # `heronav train --config configs/hero-l-env.yaml`
 env:
   action: discrete
   reward: {time_penalty_mode: constant}  # docs/decisions.md "Time penalty"
-  scenario: {kind: crowd+env, split: train, n_humans: 10, max_humans: 20}
+  scenario: {kind: crowd+env, split: train, n_humans: 10, humans_per_m2: 0.2, max_humans: 20}
   observation: {local_map: false}
 hero:
   map_source: local
   next_map: exact
+  avoid_known_obstacles: true  # docs/decisions.md "Known obstacles"
 il:
   episodes: 2000
   expert: planner
-  successful_only: true  # the planner succeeds in about 0.09 of them (docs/env.md)
+  successful_only: true  # the planner succeeds in about 0.18 of them (docs/env.md)
   updates: 3000
   lr: 0.001
 rl:
-  episodes: 2000
+  episodes: 3000
   n_env: 16
   lr: 0.00025
   batch_size: 64

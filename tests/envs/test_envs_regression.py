@@ -3,7 +3,8 @@
 The reference ``data/rollouts.npz`` was written by the transition and envs as they were before
 the fused kernels (``python tests/envs/test_envs_regression.py --record``): robot and pedestrian
 positions, rewards, terminations, every ``info`` value and every observation leaf (maps
-bit-packed), for single envs and vector envs, crowd-only and in a layout.
+bit-packed), for single envs and vector envs, crowd-only and in a layout. The layout cases
+were recorded with exactly ``n_humans`` pedestrians and keep that (``humans_per_m2: 0``).
 """
 
 from __future__ import annotations
@@ -29,20 +30,28 @@ CASES: dict[str, tuple[str, EnvConfig, int]] = {
         ),
         90,
     ),
-    "single_layout": ("single", EnvConfig().replace(observation={"velocities": True}), 90),
+    "single_layout": (
+        "single",
+        EnvConfig().replace(observation={"velocities": True}, scenario={"humans_per_m2": 0.0}),
+        90,
+    ),
     "single_layout_unicycle": (
         "single",
         EnvConfig().replace(
             action="continuous",
             max_steps=15,
             robot={"kinematics": "unicycle"},
-            scenario={"n_humans": 6},
+            scenario={"n_humans": 6, "humans_per_m2": 0.0},
             observation={"relative": True, "cumulative_map": True},
         ),
         60,
     ),
     "vector_crowd": ("vector", crowd_preset(10), 70),
-    "vector_layout": ("vector", EnvConfig().replace(scenario={"n_humans": 8}), 70),
+    "vector_layout": (
+        "vector",
+        EnvConfig().replace(scenario={"n_humans": 8, "humans_per_m2": 0.0}),
+        70,
+    ),
 }
 
 

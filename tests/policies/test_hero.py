@@ -319,3 +319,30 @@ def test_shipped_checkpoints_load_and_decide(kind, variant):
     sim, st = _world(env_cfg, n_env=2, steps=2)
     q = pol.q_values(sim, st, pol.observe(sim, st))
     assert q.shape == (2, 126) and np.isfinite(q).all()
+
+
+def test_known_obstacle_actions_are_left_out_of_the_argmax_and_the_exploration():
+    hero = HeroConfig(avoid_known_obstacles=True)
+    pol, plain = _policy(LAYOUT, hero), _policy(LAYOUT)
+    sim, st = _world(LAYOUT, n_env=1, steps=0)
+    # Put the robot 0.35-0.45 m from the nearest obstacle: some steps reach it, some do not.
+    lay = sim.layout(int(st.layout[0]))
+    clear = lay.clearance_m()
+    near = np.argwhere((clear > 0.35) & (clear < 0.45))
+    rc = near[len(near) // 2]
+    st.robot_pos[0] = lay.origin_m + (rc[::-1] + 0.5) * lay.resolution_m
+    st.ped_active[0] = False  # only the walls
+    o = pol.observe(sim, st)
+    q = pol.q_values(sim, st, o)
+    hit = pol.last_obstacle_hit[0]
+    assert hit.any() and not hit.all() and not hit[0]  # stopping never meets a wall
+    assert np.isneginf(q[0, hit]).all() and np.isfinite(q[0, ~hit]).all()
+    _, p1 = pol.candidates(st, o)
+    r, _ = pol.rewards(sim, st, o, p1)
+    assert np.all(r[0, hit] == LAYOUT.reward.collision_obstacle)
+    assert not hit[pol.act(sim, st)[0]]
+    rng = np.random.default_rng(0)
+    explored = {int(pol.act(sim, st, epsilon=1.0, rng=rng)[0]) for _ in range(300)}
+    assert not any(hit[a] for a in explored) and len(explored) > 20
+    # Without the option the wall actions keep their Eq. 1 value.
+    assert np.isfinite(plain.q_values(sim, st, plain.observe(sim, st))).all()

@@ -199,7 +199,7 @@ def test_layout_episode_obstacle_collision_and_truncation():
 
 
 def test_pedestrians_route_around_furniture_and_take_new_goals():
-    cfg = EnvConfig().replace(scenario={"n_humans": 6})
+    cfg = EnvConfig().replace(scenario={"n_humans": 6, "humans_per_m2": 0.0})
     sim = Simulator(cfg, 1)
     st = sim.new_state()
     rng = np.random.default_rng(0)
@@ -228,7 +228,13 @@ def test_config_yaml_round_trip_and_validation():
 
 def test_small_layout_holds_as_many_pedestrians_as_fit():
     # 12.9 m2 of free floor: 10 pedestrians with the spawn separation do not always fit.
-    cfg = EnvConfig(scenario={"layouts": ["r2v/84fddc3b9e2acb4f43d450f23c99"], "n_humans": 10})
+    cfg = EnvConfig(
+        scenario={
+            "layouts": ["r2v/84fddc3b9e2acb4f43d450f23c99"],
+            "n_humans": 10,
+            "humans_per_m2": 0.0,
+        }
+    )
     sim = Simulator(cfg, 1)
     st = sim.new_state()
     counts = []
@@ -240,3 +246,25 @@ def test_small_layout_holds_as_many_pedestrians_as_fit():
         gaps = np.linalg.norm(p[:, None] - p[None], axis=-1) + np.eye(n) * 9
         assert gaps.min() >= 2 * cfg.crowd.radius_m + cfg.scenario.spawn_separation_m - 1e-9
     assert min(counts) < 10 and max(counts) == 10
+
+
+def test_crowd_size_is_capped_by_the_free_floor_unless_asked_for():
+    small, large = "procthor/house_100", "procthor/hallway/house_1"  # 20.1 and 194.4 m2 free
+    cfg = EnvConfig(scenario={"layouts": [small, large], "n_humans": 10, "humans_per_m2": 0.2})
+    sim = Simulator(cfg, 1)
+    st = sim.new_state()
+    for name in (small, large):
+        area = sim.layout(sim.layout_names.index(name)).free_area_m2
+        sim.reset_env(st, 0, np.random.default_rng(3), layout=name)
+        assert int(st.ped_active[0].sum()) == min(10, round(0.2 * area))
+    sim.reset_env(st, 0, np.random.default_rng(3), layout=small)
+    assert int(st.ped_active[0].sum()) == 4  # round(0.2 * 20.085)
+    # An explicit size is taken as asked; density 0 gives exactly n_humans.
+    sim.reset_env(st, 0, np.random.default_rng(3), layout=small, n_humans=8)
+    assert int(st.ped_active[0].sum()) == 8
+    exact = Simulator(cfg.replace(scenario={"humans_per_m2": 0.0}), 1)
+    st = exact.new_state()
+    exact.reset_env(st, 0, np.random.default_rng(3), layout=small)
+    assert int(st.ped_active[0].sum()) == 10
+    with pytest.raises(ConfigError, match="humans_per_m2"):
+        EnvConfig().replace(scenario={"humans_per_m2": -0.1})

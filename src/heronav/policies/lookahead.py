@@ -64,6 +64,12 @@ class HeroConfig(ConfigBase):
     """The value sees the elapsed time, so the step limit is part of its task: a step that
     reaches it takes no bootstrap, in the lookahead and in the TD targets (docs/decisions.md
     "Timeouts")."""
+    avoid_known_obstacles: bool = False
+    """Leave out of the argmax of Eq. 1 (and of the exploration) every action whose swept disc
+    meets a known obstacle segment, the exact check the lookahead's reward makes, as ORCA*
+    and the planner keep their hard obstacle constraints; stopping never meets one, so some
+    action always remains. Off: Eq. 1 as written, where a wall's -0.25 can outbid a crowded
+    future (docs/decisions.md "Known obstacles")."""
 
 
 class HeroModel(nn.Module):
@@ -290,6 +296,7 @@ class HeroPolicy:
         term = col_h | col_o | goal
         if self.cfg.timeout_terminal:
             term |= steps >= cfg.max_steps
+        self.last_obstacle_hit = col_o.reshape(e, a)
         return r.reshape(e, a), term.reshape(e, a)
 
     @torch.inference_mode()
@@ -323,7 +330,10 @@ class HeroPolicy:
         cand, p1 = self.candidates(state, o)
         self.hidden, v = net.lookahead(o.current, cand, h_in, feats)
         r, term = self.rewards(sim, state, o, p1)
-        return r + self.gamma_step * np.where(term, 0.0, v.numpy().astype(np.float64))
+        q = r + self.gamma_step * np.where(term, 0.0, v.numpy().astype(np.float64))
+        if self.cfg.avoid_known_obstacles:
+            q[self.last_obstacle_hit] = -np.inf
+        return q
 
     def act(
         self,
@@ -344,7 +354,13 @@ class HeroPolicy:
             if rng is None:
                 raise ValueError("rng: epsilon-greedy needs a generator")
             explore = rng.random(state.n_env) < epsilon
-            act = np.where(explore, rng.integers(0, q.shape[1], state.n_env), act)
+            if self.cfg.avoid_known_obstacles:  # uniform over the actions left in
+                allowed = np.isfinite(q)
+                k = (rng.random(state.n_env) * allowed.sum(axis=1)).astype(np.int64)
+                rand = np.argmax(np.cumsum(allowed, axis=1) > k[:, None], axis=1)
+            else:
+                rand = rng.integers(0, q.shape[1], state.n_env)
+            act = np.where(explore, rand, act)
         return act
 
     def actions(self, sim: Simulator, state: WorldState) -> np.ndarray:

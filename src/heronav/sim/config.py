@@ -231,6 +231,13 @@ class ScenarioConfig(ConfigBase):
     """``crowd`` only: CrowdNav's human generator."""
     n_humans: int = _f(10, 0)
     """Number of pedestrians (the crowd size is adjustable, section 4.1)."""
+    humans_per_m2: float = _f(0.2, 0.0)
+    """``crowd+env``: at most this many pedestrians per m² of the layout's traversable floor
+    (``min(n_humans, round(humans_per_m2 * free_area_m2))``), so a small apartment is not
+    packed with the crowd of a house; 0: exactly ``n_humans`` (as many as fit). An explicit
+    per-episode size (``reset_env(n_humans=...)``, ``options["n_humans"]``) is not capped.
+    0.2 puts ORCA* on the paper's Table 1 SR (DESIGN.md "Benchmark protocol"; docs/env.md
+    "Calibration")."""
     max_humans: int = _f(20, 1)
     """Padding of the pedestrian arrays (fixed observation shapes); n_humans <= max_humans."""
     circle_radius_m: float = _f(4.0, 0.1)

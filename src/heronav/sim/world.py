@@ -205,7 +205,8 @@ class Simulator:
             e: env index.
             rng: the env's generator.
             layout: pool index or name (``crowd+env``); default drawn uniformly from the pool.
-            n_humans: crowd size (default: the config's).
+            n_humans: crowd size (default: the config's ``n_humans``, in a layout capped by
+                ``humans_per_m2``; an explicit size is not capped).
         """
         cfg = self.cfg
         n = cfg.scenario.n_humans if n_humans is None else int(n_humans)
@@ -256,7 +257,10 @@ class Simulator:
                         f"layout: index {li} outside the pool of {len(self.layout_names)}"
                     )
             state.layout[e] = li
-            start, goal, pos, routes = layout_episode(self.layout(li), rng, cfg, n)
+            lay = self.layout(li)
+            if n_humans is None and cfg.scenario.humans_per_m2 > 0:
+                n = min(n, round(cfg.scenario.humans_per_m2 * lay.free_area_m2))
+            start, goal, pos, routes = layout_episode(lay, rng, cfg, n)
             n = len(pos)
             d = goal - start
             theta = float(np.arctan2(d[1], d[0]))
