@@ -114,3 +114,23 @@ def test_eval_cli_validation_seeds(tmp_path, capsys):
     assert args.func(args) == 0
     seeds = [int(r["seed"]) for r in read_rows(tmp_path / "episodes.csv")]
     assert seeds == episode_seeds("val", 3, 200) == [1_000_200, 1_000_201, 1_000_202]
+
+
+def test_eval_cli_crowd_cap_per_free_floor(tmp_path, capsys):
+    from heronav.layouts import load_layout
+
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers())
+    base = ["eval", "--policy", "orca", "--scenario", "crowd+env", "--episodes", "4",
+            "--humans", "10", "--json"]  # fmt: skip
+    for extra, name in (([], "capped"), (["--humans-per-m2", "0"], "exact")):
+        args = parser.parse_args([*base, *extra, "--out", str(tmp_path / name)])
+        assert args.func(args) == 0
+    capped = read_rows(tmp_path / "capped" / "episodes.csv")
+    exact = read_rows(tmp_path / "exact" / "episodes.csv")
+    for r in capped:
+        area = load_layout(r["layout"]).free_area_m2
+        assert int(r["n_humans"]) == min(10, round(0.2 * area))
+    # The first test layouts are large enough for 10 in the exact run, not all when capped.
+    assert [int(r["n_humans"]) for r in exact] == [10] * 4
+    assert any(int(r["n_humans"]) < 10 for r in capped)

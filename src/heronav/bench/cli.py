@@ -27,6 +27,8 @@ def _config(args: argparse.Namespace) -> EnvConfig:
                 "max_humans": max(args.humans, cfg.scenario.max_humans),
             }
         )
+    if getattr(args, "humans_per_m2", None) is not None:
+        cfg = cfg.replace(scenario={"humans_per_m2": args.humans_per_m2})
     if getattr(args, "max_steps", None):
         cfg = cfg.replace(max_steps=args.max_steps)
     return cfg.replace(action="continuous")
@@ -43,7 +45,11 @@ def _add_common(p: argparse.ArgumentParser) -> None:
                    default="circle_crossing")  # fmt: skip
     p.add_argument("--split", choices=["train", "val", "test"], default="test",
                    help="crowd+env: layouts of this split (default test)")  # fmt: skip
-    p.add_argument("--humans", type=int, default=None, help="crowd size")
+    p.add_argument("--humans", type=int, default=None,
+                   help="crowd size (crowd+env: capped by --humans-per-m2)")  # fmt: skip
+    p.add_argument("--humans-per-m2", type=float, default=None,
+                   help="crowd+env: crowd cap per m² of free floor (default 0.2; 0: exactly "
+                        "--humans)")  # fmt: skip
     p.add_argument("--max-steps", type=int, default=None, help="truncation (default 50)")
     p.add_argument(
         "--responsibility",
