@@ -10,6 +10,7 @@ hero:
   map_source: cumulative
   next_map: exact
   avoid_known_obstacles: true  # docs/decisions.md "Known obstacles"
+  goal_distance: geodesic  # docs/decisions.md "Geodesic goal distance"
 il:
   episodes: 2000
   expert: planner

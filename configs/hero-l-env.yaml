@@ -10,6 +10,7 @@ hero:
   map_source: local
   next_map: exact
   avoid_known_obstacles: true  # docs/decisions.md "Known obstacles"
+  goal_distance: geodesic  # docs/decisions.md "Geodesic goal distance"
 il:
   episodes: 2000
   expert: planner
@@ -17,7 +18,7 @@ il:
   updates: 3000
   lr: 0.001
 rl:
-  episodes: 3000
+  episodes: 2000
   n_env: 16
   lr: 0.00025
   batch_size: 64

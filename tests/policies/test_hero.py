@@ -346,3 +346,34 @@ def test_known_obstacle_actions_are_left_out_of_the_argmax_and_the_exploration()
     assert not any(hit[a] for a in explored) and len(explored) > 20
     # Without the option the wall actions keep their Eq. 1 value.
     assert np.isfinite(plain.q_values(sim, st, plain.observe(sim, st))).all()
+
+
+def test_geodesic_goal_distance_in_the_robot_node():
+    from heronav.layouts import geodesic_path, path_length
+
+    cfg = EnvConfig(scenario={"split": "test"}).replace(action="discrete")
+    geo = _policy(cfg, HeroConfig(goal_distance="geodesic"))
+    plain = _policy(cfg)
+    sim = Simulator(cfg, 4)
+    st = sim.new_state()
+    for e in range(4):
+        sim.reset_env(st, e, np.random.default_rng(e), layout=e)
+    o, o_plain = geo.observe(sim, st), plain.observe(sim, st)
+    straight = np.linalg.norm(st.robot_goal - st.robot_pos, axis=1)
+    assert np.allclose(o_plain.current.robot[:, 0, 0].numpy(), straight, atol=1e-5)
+    node = o.current.robot[:, 0, 0].numpy()
+    for e in range(4):
+        lay = sim.layout(int(st.layout[e]))
+        path = path_length(geodesic_path(lay, st.robot_pos[e], st.robot_goal[e]))
+        # The 8-connected grid distance: at least the smoothed path, within 8 % of it.
+        assert path - 0.05 <= node[e] <= 1.08 * path + 0.05
+    assert (node > straight + 1.0).any()  # env 1 goes round a wall (3.75 m straight, 5.6 m)
+    # Every candidate pose gets its own lookup; the other features are unchanged.
+    c, _ = geo.candidates(st, o)
+    c_plain, _ = plain.candidates(st, o_plain)
+    assert (c.robot[..., 0] != c_plain.robot[..., 0]).any()
+    assert torch.equal(c.robot[..., 1:], c_plain.robot[..., 1:])
+    d = geo.goal_distances(sim, st, st.robot_pos[:, None])
+    assert np.allclose(d[:, 0], node, atol=1e-4)
+    # Open space: the straight line.
+    assert geo.goal_distances(Simulator(CROWD, 1), st, st.robot_pos[:, None]) is None

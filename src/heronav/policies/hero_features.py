@@ -62,6 +62,7 @@ def node_inputs(
     v_pref: float,
     human_radius: float,
     motion: bool = False,
+    goal_dist: np.ndarray | None = None,
 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
     """Robot and pedestrian node inputs of ``A`` robot poses per env.
 
@@ -77,6 +78,9 @@ def node_inputs(
         goal: ``[E, 2]``.
         traj: ``[E, N, K+1, 2]`` pedestrian positions (now, then ``K`` ahead) in world axes.
         mask: ``[E, N]`` bool.
+        goal_dist: ``[E, A]`` distance to the goal to show in the robot node instead of the
+            straight line (the geodesic one, :class:`HeroConfig` ``goal_distance``); entries
+            below 0 keep the straight line.
 
     Returns:
         ``robot [E, A, 8]``, ``humans [E, A, N, 2(K+1) + 2]``, ``node_pos [E, A, N+1, 2]``,
@@ -89,9 +93,11 @@ def node_inputs(
     humans = np.empty((e, a, n, 2 * k1 + 2), f32)
     node_pos = np.empty((e, a, n + 1, 2), f32)
     angle = np.empty((e, a), f32)
+    gd = np.full((e, a), -1.0, f32) if goal_dist is None else np.ascontiguousarray(goal_dist, f32)
     _node_kernel(
         *(np.ascontiguousarray(x.numpy(), f32) for x in (pos, vel, theta, t_frac, goal, traj)),
         np.ascontiguousarray(mask.numpy(), bool),
+        gd,
         float(robot_radius),
         float(v_pref),
         float(human_radius),
@@ -107,7 +113,7 @@ def node_inputs(
 
 @njit(cache=True)
 def _node_kernel(
-    pos, vel, theta, t_frac, goal, traj, mask, r_robot, v_pref, r_human, motion,
+    pos, vel, theta, t_frac, goal, traj, mask, goal_dist, r_robot, v_pref, r_human, motion,
     robot, humans, node_pos, angle,
 ):  # fmt: skip
     """:func:`node_inputs` over every env, pose and pedestrian (one compiled pass: at decision
@@ -127,7 +133,7 @@ def _node_kernel(
                 vy = -s * vel[e, a, 0] + c * vel[e, a, 1]
                 rh = theta[e, a] - ang
             ro = robot[e, a]
-            ro[0] = np.sqrt(dx * dx + dy * dy)
+            ro[0] = goal_dist[e, a] if goal_dist[e, a] >= 0.0 else np.sqrt(dx * dx + dy * dy)
             ro[1], ro[2] = vx, vy
             ro[3], ro[4] = v_pref, r_robot
             ro[5] = t_frac[e, a]
@@ -160,10 +166,14 @@ def make_candidates(
     mask: torch.Tensor,
     center: torch.Tensor,
     maps: torch.Tensor | None,
+    goal_dist: np.ndarray | None = None,
     **radii: Any,
 ) -> Candidates:
-    """:class:`Candidates` of ``A`` poses per env, the map window centred at ``center [E, 2]``."""
-    robot, humans, node_pos, angle = node_inputs(pos, vel, theta, t_frac, goal, traj, mask, **radii)
+    """:class:`Candidates` of ``A`` poses per env, the map window centred at ``center [E, 2]``
+    (``goal_dist``: as :func:`node_inputs`)."""
+    robot, humans, node_pos, angle = node_inputs(
+        pos, vel, theta, t_frac, goal, traj, mask, goal_dist=goal_dist, **radii
+    )
     adj = np.empty((*node_pos.shape[:-1], node_pos.shape[-2]), np.float32)
     _adjacency_kernel(node_pos.numpy(), mask.numpy(), MIN_EDGE_DISTANCE_M, adj)
     return Candidates(

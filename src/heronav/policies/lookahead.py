@@ -21,7 +21,7 @@ import torch
 from torch import nn
 
 from heronav.envs.observations import Observer
-from heronav.layouts import NUM_CATEGORIES
+from heronav.layouts import NUM_CATEGORIES, geodesic_distance_field
 from heronav.policies.hero_features import make_candidates, predict_futures
 from heronav.policies.hero_net import Candidates, HeroNetConfig, HeroValueNet
 from heronav.policies.unet import MapPredictor
@@ -64,6 +64,11 @@ class HeroConfig(ConfigBase):
     """The value sees the elapsed time, so the step limit is part of its task: a step that
     reaches it takes no bootstrap, in the lookahead and in the TD targets (docs/decisions.md
     "Timeouts")."""
+    goal_distance: Literal["euclidean", "geodesic"] = "euclidean"
+    """The robot node's distance to the goal: the straight line (the paper's ``w``), or in a
+    layout the geodesic distance on the known map from each pose (the field the planner
+    baseline routes by), so the value can tell a detour from progress (docs/decisions.md
+    "Geodesic goal distance"). Open space: the straight line either way."""
     avoid_known_obstacles: bool = False
     """Leave out of the argmax of Eq. 1 (and of the exploration) every action whose swept disc
     meets a known obstacle segment, the exact check the lookahead's reward makes, as ORCA*
@@ -146,6 +151,7 @@ class HeroPolicy:
         self._sim: Simulator | None = None
         self.hidden = torch.zeros(0, model.value.hidden_size)
         self.h_in = torch.zeros(0, model.value.hidden_size)
+        self._goal_fields: dict[int, tuple[tuple[str, bytes], np.ndarray]] = {}
         self.last_q: np.ndarray | None = None
 
     # ---------------------------------------------------------------- observation
@@ -181,9 +187,40 @@ class HeroPolicy:
             mask,
             pos,
             net_maps,
+            goal_dist=self.goal_distances(sim, state, state.robot_pos[:, None]),
             **self._radii(),
         )
         return Observed(cur, futures, window, net_maps)
+
+    def goal_distances(
+        self, sim: Simulator, state: WorldState, pos: np.ndarray
+    ) -> np.ndarray | None:
+        """``(E, A)`` geodesic distances from the poses ``pos (E, A, 2)`` to each env's goal
+        (``goal_distance: geodesic``; -1, the straight line, in open space and where the
+        field has no value), or None for the straight line everywhere. Each env's field is
+        computed once per goal, on the grid inflated by the robot radius less one cell, so that
+        every pose the robot can stand on has a value."""
+        if self.cfg.goal_distance == "euclidean" or sim.cfg.scenario.kind != "crowd+env":
+            return None
+        out = np.full(pos.shape[:2], -1.0)
+        for e in range(state.n_env):
+            li = int(state.layout[e])
+            if li < 0:
+                continue
+            lay = sim.layout(li)
+            key = (lay.name, state.robot_goal[e].tobytes())
+            if self._goal_fields.get(e, (None,))[0] != key:
+                radius = max(self.env_cfg.robot.radius_m - lay.resolution_m, 0.0)
+                field = geodesic_distance_field(lay, state.robot_goal[e], radius)
+                self._goal_fields[e] = (key, field)
+            field = self._goal_fields[e][1]
+            rc = np.floor((pos[e] - lay.origin_m) / lay.resolution_m).astype(np.int64)[:, ::-1]
+            h, w = field.shape
+            ok = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
+            d = np.full(len(rc), np.inf)
+            d[ok] = field[rc[ok, 0], rc[ok, 1]]
+            out[e] = np.where(np.isfinite(d), d, -1.0)
+        return out
 
     def _radii(self) -> dict[str, Any]:
         c = self.env_cfg
@@ -247,6 +284,7 @@ class HeroPolicy:
             o.current.mask,
             torch.as_tensor(state.robot_pos, dtype=f32),
             o.net_maps,
+            goal_dist=self.goal_distances(self._sim, state, p1) if self._sim else None,
             **self._radii(),
         )
         return cand, p1
