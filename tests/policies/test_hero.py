@@ -318,7 +318,9 @@ def test_shipped_checkpoints_load_and_decide(kind, variant):
     pol = HeroPolicy(model, env_cfg)
     sim, st = _world(env_cfg, n_env=2, steps=2)
     q = pol.q_values(sim, st, pol.observe(sim, st))
-    assert q.shape == (2, 126) and np.isfinite(q).all()
+    assert q.shape == (2, 126) and not np.isnan(q).any() and np.isfinite(q[:, 0]).all()
+    left_out = pol.last_obstacle_hit if model.cfg.avoid_known_obstacles else np.zeros_like(q, bool)
+    assert np.array_equal(~np.isfinite(q), left_out)
 
 
 def test_known_obstacle_actions_are_left_out_of_the_argmax_and_the_exploration():
