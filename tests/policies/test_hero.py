@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import torch
 
+from heronav.geometry import cell_centres
 from heronav.layouts import local_map
 from heronav.policies.hero_net import Candidates, HeroNetConfig, HeroValueNet, SocialChannel
 from heronav.policies.lookahead import (
@@ -332,7 +333,7 @@ def test_known_obstacle_actions_are_left_out_of_the_argmax_and_the_exploration()
     clear = lay.clearance_m()
     near = np.argwhere((clear > 0.35) & (clear < 0.45))
     rc = near[len(near) // 2]
-    st.robot_pos[0] = lay.origin_m + (rc[::-1] + 0.5) * lay.resolution_m
+    st.robot_pos[0] = cell_centres(rc, lay.origin_m, lay.resolution_m)
     st.ped_active[0] = False  # only the walls
     o = pol.observe(sim, st)
     q = pol.q_values(sim, st, o)

@@ -21,6 +21,7 @@ import torch
 from torch import nn
 
 from heronav.envs.observations import Observer
+from heronav.geometry import world_to_cell
 from heronav.layouts import NUM_CATEGORIES, geodesic_distance_field
 from heronav.policies.hero_features import make_candidates, predict_futures
 from heronav.policies.hero_net import Candidates, HeroNetConfig, HeroValueNet
@@ -153,6 +154,7 @@ class HeroPolicy:
         self.h_in = torch.zeros(0, model.value.hidden_size)
         self._goal_fields: dict[int, tuple[tuple[str, bytes], np.ndarray]] = {}
         self.last_q: np.ndarray | None = None
+        self.last_obstacle_hit: np.ndarray | None = None
 
     # ---------------------------------------------------------------- observation
     def observer(self, sim: Simulator) -> Observer:
@@ -193,14 +195,18 @@ class HeroPolicy:
         return Observed(cur, futures, window, net_maps)
 
     def goal_distances(
-        self, sim: Simulator, state: WorldState, pos: np.ndarray
+        self, sim: Simulator | None, state: WorldState, pos: np.ndarray
     ) -> np.ndarray | None:
         """``(E, A)`` geodesic distances from the poses ``pos (E, A, 2)`` to each env's goal
         (``goal_distance: geodesic``; -1, the straight line, in open space and where the
         field has no value), or None for the straight line everywhere. Each env's field is
         computed once per goal, on the grid inflated by the robot radius less one cell, so that
         every pose the robot can stand on has a value."""
-        if self.cfg.goal_distance == "euclidean" or sim.cfg.scenario.kind != "crowd+env":
+        if self.cfg.goal_distance == "euclidean":
+            return None
+        if sim is None:
+            raise ValueError("goal_distance 'geodesic': observe the state before its candidates")
+        if sim.cfg.scenario.kind != "crowd+env":
             return None
         out = np.full(pos.shape[:2], -1.0)
         for e in range(state.n_env):
@@ -214,7 +220,7 @@ class HeroPolicy:
                 field = geodesic_distance_field(lay, state.robot_goal[e], radius)
                 self._goal_fields[e] = (key, field)
             field = self._goal_fields[e][1]
-            rc = np.floor((pos[e] - lay.origin_m) / lay.resolution_m).astype(np.int64)[:, ::-1]
+            rc = world_to_cell(pos[e], lay.origin_m, lay.resolution_m)
             h, w = field.shape
             ok = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
             d = np.full(len(rc), np.inf)
@@ -284,7 +290,7 @@ class HeroPolicy:
             o.current.mask,
             torch.as_tensor(state.robot_pos, dtype=f32),
             o.net_maps,
-            goal_dist=self.goal_distances(self._sim, state, p1) if self._sim else None,
+            goal_dist=self.goal_distances(self._sim, state, p1),
             **self._radii(),
         )
         return cand, p1
