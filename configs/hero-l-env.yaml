@@ -18,7 +18,7 @@ il:
   updates: 3000
   lr: 0.001
 rl:
-  episodes: 2000
+  episodes: 4000
   n_env: 16
   lr: 0.00025
   batch_size: 64
