@@ -5,10 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+import torch.nn.functional as F
 
 from heronav.geometry import cell_centres
 from heronav.layouts import local_map
-from heronav.policies.hero_net import Candidates, HeroNetConfig, HeroValueNet, SocialChannel
+from heronav.policies.hero_net import (
+    Candidates,
+    HeroNetConfig,
+    HeroValueNet,
+    MapChannel,
+    SocialChannel,
+)
 from heronav.policies.lookahead import (
     HeroConfig,
     HeroModel,
@@ -287,6 +294,39 @@ def test_social_channel_equals_eq7_layer_by_layer():
         ).view(b, a, -1)
         want = s.out(torch.cat((h[..., 0, :], pooled), dim=-1))
         assert torch.allclose(s(robot, humans, pos, mask), want, atol=1e-6)
+
+
+@pytest.mark.parametrize("channels", [16, 18])
+def test_map_channel_encode_equals_eq9_layer_by_layer(channels):
+    """The folded target embedding and first layer compute ``ReLU(W [m, phi(O)] + b)`` with
+    ``phi`` the 1 x 1 lift, then the UNet and the 3 x 3 means, as written in Eq. 9; and the
+    gradients reach the same parameters."""
+    torch.manual_seed(1)
+    m = MapChannel(HeroNetConfig(), channels, window_m=7.2, sample_m=6.4)
+    maps = (torch.rand(3, channels, 18, 18) > 0.7).to(torch.uint8)
+    goal = torch.randn(3, 2) * 3.0
+
+    def layer_by_layer():
+        x = maps.float()
+        phi = m.goal_embed(m.goal_field(goal, 18))
+        feats = m.unet(m.embed(torch.cat((x, phi), dim=1)))
+        return [
+            F.avg_pool2d(red(f), 3, stride=1, padding=1, count_include_pad=False)
+            for red, f in zip(m.reduce, feats, strict=True)
+        ]
+
+    want, got = layer_by_layer(), m.encode(maps, goal)
+    assert [t.shape for t in got] == [t.shape for t in want]
+    for g, w in zip(got, want, strict=True):
+        assert torch.allclose(g, w, atol=1e-5), (g - w).abs().max()
+    grads = []
+    for feats in (want, got):
+        m.zero_grad()
+        sum((f * f).sum() for f in feats).backward()
+        grads.append([p.grad.clone() for p in m.parameters() if p.grad is not None])
+    assert len(grads[0]) == len(grads[1]) > 0
+    for a, b in zip(*grads, strict=True):
+        assert torch.allclose(a, b, rtol=1e-4, atol=1e-5)
 
 
 def test_compiled_adjacency_equals_the_social_channel_graph():

@@ -167,10 +167,27 @@ class MapChannel(nn.Module):
 
     def encode(self, maps: torch.Tensor, goal_rel: torch.Tensor) -> list[torch.Tensor]:
         """UNet decoder features of ``maps [B, C, S, S]`` (rows: +y, columns: +x, centred on the
-        robot) with the goal ``goal_rel [B, 2]`` (metres from the window centre)."""
+        robot) with the goal ``goal_rel [B, 2]`` (metres from the window centre).
+
+        The first layer is ``ReLU(W [m, phi(O)] + b)`` with the 1 x 1 lift
+        ``phi(O) = W_g O + b_g``. Both are linear with nothing between them, so they run as one
+        1 x 1 convolution of ``[m, O]`` by ``[W_m, W_phi W_g]`` with bias ``W_phi b_g + b``: the
+        same function (to float rounding) and parameters, without the ``C``-channel ``phi``
+        tensor, and its input needs no gradient. The UNet runs channels-last (CPU convolution
+        and pooling kernels are several times faster in that layout at these sizes). Each decoder
+        level is then reduced (1 x 1) and averaged over the 3 x 3 cells inside the window."""
         x = maps.float()
-        phi = self.goal_embed(self.goal_field(goal_rel, x.shape[-1]))
-        feats = self.unet(self.embed(torch.cat((x, phi), dim=1)))
+        c = x.shape[1]
+        w_e, b_e = self.embed[0].weight[:, :, 0, 0], self.embed[0].bias
+        w_m, w_phi = w_e[:, :c], w_e[:, c:]
+        w = torch.cat((w_m, w_phi @ self.goal_embed.weight[:, :, 0, 0]), dim=1)
+        b = torch.addmv(b_e, w_phi, self.goal_embed.bias)
+        bsz, size = x.shape[0], x.shape[-1]
+        inp = torch.cat((x, self.goal_field(goal_rel.to(x.dtype), size)), dim=1)
+        # The 1 x 1 convolution as one product over the cells, [B, S*S, C+3] @ [C+3, E]: its
+        # [B, S*S, E] result is the channels-last layout of [B, E, S, S], with no copy.
+        z = torch.relu(torch.matmul(inp.view(bsz, c + 3, -1).transpose(1, 2), w.t()) + b)
+        feats = self.unet(z.view(bsz, size, size, -1).permute(0, 3, 1, 2))
         return [
             F.avg_pool2d(red(f), 3, stride=1, padding=1, count_include_pad=False)
             for red, f in zip(self.reduce, feats, strict=True)

@@ -75,7 +75,8 @@ class Trainer:
         self.model = HeroModel(cfg.hero, cfg.env)
         self.target = copy.deepcopy(self.model).eval()
         self.policy = HeroPolicy(self.model, cfg.env, predictor=predictor)
-        self.opt = torch.optim.Adam(self.model.parameters(), lr=cfg.il.lr)
+        # foreach: one multi-tensor update for all ~50 parameter tensors (the same Adam).
+        self.opt = torch.optim.Adam(self.model.parameters(), lr=cfg.il.lr, foreach=True)
         self.sim = Simulator(cfg.env, cfg.rl.n_env)
         self.state = self.sim.new_state()
         net = self.model.value
@@ -239,7 +240,9 @@ class Trainer:
         self.opt.zero_grad(set_to_none=True)
         total.backward()
         if self.cfg.rl.grad_clip > 0:
-            torch.nn.utils.clip_grad_norm_(self.model.parameters(), self.cfg.rl.grad_clip)
+            torch.nn.utils.clip_grad_norm_(
+                self.model.parameters(), self.cfg.rl.grad_clip, foreach=True
+            )
         self.opt.step()
         self.progress["updates" if phase == "rl" else "il_updates"] += 1
         if phase == "rl" and self.progress["updates"] % self.cfg.rl.target_every == 0:
