@@ -177,12 +177,13 @@ class MapChannel(nn.Module):
         and pooling kernels are several times faster in that layout at these sizes). Each decoder
         level is then reduced (1 x 1) and averaged over the 3 x 3 cells inside the window."""
         x = maps.float()
-        c = x.shape[1]
+        bsz, c, size = x.shape[0], x.shape[1], x.shape[-1]
+        # ``embed`` keeps its (conv, ReLU) layout for the checkpoints' parameter names; only
+        # its convolution's parameters are read here.
         w_e, b_e = self.embed[0].weight[:, :, 0, 0], self.embed[0].bias
         w_m, w_phi = w_e[:, :c], w_e[:, c:]
         w = torch.cat((w_m, w_phi @ self.goal_embed.weight[:, :, 0, 0]), dim=1)
         b = torch.addmv(b_e, w_phi, self.goal_embed.bias)
-        bsz, size = x.shape[0], x.shape[-1]
         inp = torch.cat((x, self.goal_field(goal_rel.to(x.dtype), size)), dim=1)
         # The 1 x 1 convolution as one product over the cells, [B, S*S, C+3] @ [C+3, E]: its
         # [B, S*S, E] result is the channels-last layout of [B, E, S, S], with no copy.
