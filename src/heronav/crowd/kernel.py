@@ -32,13 +32,10 @@ endpoint or the projection branch, their float64 distances may differ in the las
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _tree_before(e1, e2, px, py, obs_f, obs_i):
-    """True if RVO2's obstacle-tree query at ``(px, py)`` visits edge ``e1`` before ``e2``.
-
-    The query visits the child on the agent's side of a node's line, then the node, then the
-    other child; so the order of two edges is decided at their lowest common ancestor.
-    ``obs_i[v, 3:7] = (tree_left, tree_right, tree_parent, tree_depth)``.
-    """
+def _tree_meet(e1, e2, obs_i):
+    """``(a, ca, cb)``: the lowest common ancestor ``a`` of edges ``e1 != e2`` in RVO2's obstacle
+    tree and its children on the paths down to them (``-1`` where ``e1`` or ``e2`` is ``a``).
+    ``obs_i[v, 3:7] = (tree_left, tree_right, tree_parent, tree_depth)``."""
     a = e1
     b = e2
     ca = -1
@@ -54,14 +51,54 @@ def _tree_before(e1, e2, px, py, obs_f, obs_i):
         a = obs_i[a, 5]
         cb = b
         b = obs_i[b, 5]
+    return a, ca, cb
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _visited_first(a, ca, cb, px, py, obs_f, obs_i):
+    """Whether RVO2's tree query at ``(px, py)`` visits ``e1`` before ``e2``, given their meeting
+    point ``(a, ca, cb)`` (:func:`_tree_meet`).
+
+    The query visits the child on the agent's side of a node's line, then the node, then the
+    other child; so the order of two edges is decided at their lowest common ancestor."""
     n2 = obs_i[a, 0]
     side = left_of(obs_f[a, 0], obs_f[a, 1], obs_f[n2, 0], obs_f[n2, 1], px, py)
     near = obs_i[a, 3] if side >= 0.0 else obs_i[a, 4]
     if ca == -1:  # e1 is the ancestor: it comes after e2 only if e2 is in the near subtree
         return cb != near
-    if cb == -1:  # e2 is the ancestor
-        return ca == near
-    return ca == near
+    return ca == near  # e1 below a (e2 = a, or e2 in the other subtree): first if on the near side
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _tree_before(e1, e2, px, py, obs_f, obs_i):
+    """True if RVO2's obstacle-tree query at ``(px, py)`` visits edge ``e1`` before ``e2``.
+
+    Ties in the obstacle distances are nearly always two edges meeting at the vertex nearest to
+    the agent, an edge and its successor; their meeting point in the tree is stored in
+    ``obs_i[v, 7:10]`` (:func:`successor_meets`), so those cost one side test instead of a walk.
+    """
+    if obs_i[e1, 0] == e2:
+        return _visited_first(obs_i[e1, 7], obs_i[e1, 8], obs_i[e1, 9], px, py, obs_f, obs_i)
+    if obs_i[e2, 0] == e1:  # the order is total: e1 first iff not e2 first
+        return not _visited_first(obs_i[e2, 7], obs_i[e2, 8], obs_i[e2, 9], px, py, obs_f, obs_i)
+    a, ca, cb = _tree_meet(e1, e2, obs_i)
+    return _visited_first(a, ca, cb, px, py, obs_f, obs_i)
+
+
+@njit(cache=True, error_model="numpy")
+def successor_meets(obs_i):
+    """``(V, 3)``: for every edge ``v``, :func:`_tree_meet` of ``v`` and its successor
+    ``obs_i[v, 0]`` (``-1`` rows for an edge that is its own successor)."""
+    v = obs_i.shape[0]
+    out = np.full((v, 3), -1, dtype=np.int64)
+    for e in range(v):
+        nx = obs_i[e, 0]
+        if nx != e:
+            a, ca, cb = _tree_meet(e, nx, obs_i)
+            out[e, 0] = a
+            out[e, 1] = ca
+            out[e, 2] = cb
+    return out
 
 
 @njit(cache=True, error_model="numpy")
@@ -475,6 +512,9 @@ def advance(
                 pos[e, i, 1] += new_vel[e, i, 1] * dt
 
 
+OBS_I_COLS = 10
+"""Columns of ``obs_i`` (:class:`~heronav.crowd.orca.PackedObstacles`)."""
+
 HEADER = 25
 """Length of the header of :func:`advance_packed`'s int buffer (see :class:`~heronav.crowd.
 crowd.Crowd`, which builds the buffers)."""
@@ -507,7 +547,7 @@ def advance_packed(state, fbuf, ibuf, flags):
     m = max(n - 1, 0)
     nb_order = ibuf[ibuf[16] : ibuf[16] + e * n * m].reshape((e, n, m))
     settings = ibuf[ibuf[17] : ibuf[17] + 4]
-    obs_i = ibuf[ibuf[18] : ibuf[18] + v * 7].reshape((v, 7))
+    obs_i = ibuf[ibuf[18] : ibuf[18] + v * OBS_I_COLS].reshape((v, OBS_I_COLS))
     grid_i = ibuf[ibuf[19] : ibuf[19] + n_lay * 3].reshape((n_lay, 3))
     cell_ptr = ibuf[ibuf[20] : ibuf[20] + ibuf[4]]
     cell_items = ibuf[ibuf[21] : ibuf[21] + ibuf[5]]

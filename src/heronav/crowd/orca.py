@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from heronav.crowd.contact import guard_contacts
-from heronav.crowd.kernel import orca_batch
+from heronav.crowd.kernel import orca_batch, successor_meets
 from heronav.crowd.obstacles import ObstacleSet
 from heronav.crowd.params import OrcaParams
 
@@ -20,7 +20,9 @@ class PackedObstacles:
 
     * ``obs_f[v] = (x, y, ux, uy, inv_len_sq)``: vertex, unit direction of the edge leaving
       it and ``1 / |edge|^2``;
-    * ``obs_i[v] = (next, prev, convex, tree_left, tree_right, tree_parent, tree_depth)``;
+    * ``obs_i[v] = (next, prev, convex, tree_left, tree_right, tree_parent, tree_depth,
+      meet, meet_self, meet_next)``: the last three are where edge ``v`` and its successor
+      meet in the tree (:func:`heronav.crowd.kernel.successor_meets`);
     * ``grid_f[l] = (origin_x, origin_y, cell)``, ``grid_i[l] = (ncols, nrows, ptr_offset)``:
       layout ``l``'s cell grid, whose cell ``k`` lists ``cell_items[cell_ptr[off + k]:
       cell_ptr[off + k + 1]]``; ``max_cand`` is the longest list.
@@ -75,9 +77,10 @@ def pack_obstacles(sets: Sequence[ObstacleSet], range_m: float) -> PackedObstacl
         v_off += s.num_vertices
         p_off += c.ptr.size
         i_off += c.items.size
+    obs_i = np.ascontiguousarray(np.concatenate(obs_i), dtype=np.int64)
     return PackedObstacles(
         np.ascontiguousarray(np.concatenate(obs_f), dtype=np.float64),
-        np.ascontiguousarray(np.concatenate(obs_i), dtype=np.int64),
+        np.ascontiguousarray(np.hstack([obs_i, successor_meets(obs_i)])),
         np.asarray(grid_f, dtype=np.float64).reshape(-1, 3),
         np.asarray(grid_i, dtype=np.int64).reshape(-1, 3),
         np.ascontiguousarray(np.concatenate(ptrs), dtype=np.int64),
