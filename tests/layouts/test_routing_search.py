@@ -161,6 +161,12 @@ def test_snap_equals_numpy_formulation(name):
                 np.testing.assert_array_equal(routing.snap_to_free(lay, p, radius_m), ref)
 
 
+def test_snap_takes_one_point():
+    lay = load_layout(LAYOUTS[1])
+    with pytest.raises(ValueError, match=r"xy: expected one point .* got shape \(3, 2\)"):
+        routing.snap_to_free(lay, np.zeros((3, 2)))
+
+
 @pytest.mark.parametrize("name", [LAYOUTS[1], LAYOUTS[4]])
 def test_batched_paths_equal_single_queries(name):
     lay = load_layout(name)

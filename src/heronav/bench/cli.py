@@ -76,7 +76,9 @@ def register(subparsers: Any) -> None:
 
     r = subparsers.add_parser("render", help="record one episode as GIF/MP4 and a figure")
     _add_common(r)
-    r.add_argument("--seed", type=int, default=0, help="test episode index")
+    r.add_argument("--seed", type=int, default=0,
+                   help="test episode index: the episode of that index in `heronav eval`'s "
+                        "table (its seed and, in layouts, its layout)")  # fmt: skip
     r.add_argument("--out", default="episode.gif", help=".gif or .mp4; a .png figure beside it")
     r.add_argument("--fps", type=int, default=4)
     r.set_defaults(func=run_render)
@@ -112,7 +114,9 @@ def run_eval(args: argparse.Namespace) -> int:
     cfg = _config(args)
     seeds = episode_seeds(args.seeds, args.episodes, args.seed)
     policy, cfg = _policy(args, cfg)
-    rows = evaluate(policy, cfg, seeds, n_env=args.envs, progress=not args.json)
+    rows = evaluate(
+        policy, cfg, seeds, n_env=args.envs, progress=not args.json, first_episode=args.seed
+    )
     s = summarize(rows)
     if args.out:
         out = Path(args.out)
@@ -143,18 +147,34 @@ def run_render(args: argparse.Namespace) -> int:
 
     pol, cfg = _policy(args, _config(args))
     seed = episode_seeds("test", 1, args.seed)[0]
-    print(_render(pol, cfg, seed, args.out, args.fps, args.policy))
+    print(_render(pol, cfg, seed, args.out, args.fps, args.policy, episode=args.seed))
     return 0
 
 
-def _render(pol: Any, cfg: EnvConfig, seed: int, out: str | Path, fps: int, name: str) -> str:
+def _render(
+    pol: Any,
+    cfg: EnvConfig,
+    seed: int,
+    out: str | Path,
+    fps: int,
+    name: str,
+    *,
+    episode: int = 0,
+) -> str:
+    """Record the episode of ``seed``; in layouts on layout ``episode mod L``, as
+    :func:`heronav.bench.evaluate` assigns layouts to episode ``episode`` of a run."""
     from heronav.envs import HeroNavEnv
     from heronav.envs.render import record, run_episode, trajectory_figure
     from heronav.sim import OUTCOMES
 
     env = HeroNavEnv(cfg, render_mode="rgb_array")
+    n_layouts = len(env.sim.layout_names)
+    options = {"layout": episode % n_layouts} if n_layouts else None
     states, infos = run_episode(
-        env, lambda env, obs: pol.actions(env.sim, env.state)[0].astype(np.float32), seed=seed
+        env,
+        lambda env, obs: pol.actions(env.sim, env.state)[0].astype(np.float32),
+        seed=seed,
+        options=options,
     )
     path = record(env.sim, states, infos, out, fps=fps)
     outcome = OUTCOMES[int(infos[-1]["outcome"])]

@@ -32,8 +32,13 @@ def evaluate(
     *,
     n_env: int = 16,
     progress: bool = False,
+    first_episode: int = 0,
 ) -> list[dict[str, Any]]:
     """Run one episode per seed; returns the rows in seed order.
+
+    Episode ``first_episode + k`` takes ``seeds[k]`` and, in layouts, layout
+    ``(first_episode + k) mod L`` of the pool, so an episode is the same whichever run it is in
+    (``heronav eval --seed K --episodes 1`` repeats row K of a run from 0).
 
     Args:
         policy: e.g. :class:`heronav.policies.OrcaStar`.
@@ -41,6 +46,8 @@ def evaluate(
         seeds: episode seeds (``heronav.bench.seeds``).
         n_env: sub-envs stepped together.
         progress: show a tqdm bar.
+        first_episode: index of the episode of ``seeds[0]``
+            (``heronav.bench.seeds.episode_seeds(split, n, first_episode)``).
     """
     cfg = cfg.replace(action="continuous")
     n_env = max(1, min(int(n_env), len(seeds)))
@@ -66,7 +73,7 @@ def evaluate(
         sd[e] = int(seeds[k])
         opts: dict[str, Any] = {"reset_mask": mask}
         if n_layouts:
-            opts["layout"] = k % n_layouts
+            opts["layout"] = (first_episode + k) % n_layouts
         venv.reset(seed=sd, options=opts)
         episode_of[e] = k
         acc[e] = EpisodeAccumulator(cfg.reward.gamma, cfg.dt_s, cfg.robot.v_pref)
@@ -87,7 +94,7 @@ def evaluate(
                 k = int(episode_of[e])
                 li = int(venv.state.layout[e])
                 rows[k] = a.row(
-                    episode=k,
+                    episode=first_episode + k,
                     seed=int(seeds[k]),
                     layout=venv.sim.layout_names[li] if li >= 0 else "open",
                     n_humans=int(venv.state.ped_active[e].sum()),

@@ -492,8 +492,10 @@ def snap_to_free(layout: Layout, xy: np.ndarray, radius_m: float = BODY_RADIUS_M
     Raises:
         UnreachableError: when no free cell is that close.
     """
-    grid = _grid(layout, radius_m)
     p = np.asarray(xy, dtype=np.float64)
+    if p.shape != (2,):
+        raise ValueError(f"xy: expected one point (x, y) of shape (2,), got shape {p.shape}")
+    grid = _grid(layout, radius_m)
     r, c = _snap(grid.free, p[0], p[1], grid.frame)
     if r < 0:
         raise UnreachableError(_far_message(xy))
