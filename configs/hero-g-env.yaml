@@ -18,7 +18,7 @@ il:
   updates: 3000
   lr: 0.001
 rl:
-  episodes: 2000
+  episodes: 4000  # as configs/hero-l-env.yaml (2,000 before; docs/decisions.md "Training length")
   n_env: 16
   lr: 0.00025
   batch_size: 64
