@@ -34,3 +34,22 @@ def test_render_records_the_eval_episode_of_its_index(tmp_path, capsys):
                  "--out", str(tmp_path / "ep.gif")]) == 0  # fmt: skip
     out = capsys.readouterr().out
     assert f"({rows[2]['steps']} steps, {rows[2]['outcome']})" in out
+
+
+def test_validation_seeds_run_in_the_validation_layouts(tmp_path, capsys):
+    """Choosing checkpoints (``--seeds val``) must not see the test layouts."""
+    import yaml
+
+    cases = [
+        ([], "test"),
+        (["--seeds", "val"], "val"),
+        (["--seeds", "val", "--split", "train"], "train"),
+    ]
+    for extra, split in cases:
+        out = tmp_path / split
+        args = ["eval", "--policy", "orca", "--scenario", "crowd+env", "--humans", "1",
+                "--episodes", "1", "--out", str(out), "--json", *extra]  # fmt: skip
+        assert main(args) == 0
+        cfg = yaml.safe_load((out / "config.yaml").read_text())
+        assert cfg["scenario"]["split"] == split
+    capsys.readouterr()

@@ -19,7 +19,7 @@ def _config(args: argparse.Namespace) -> EnvConfig:
     elif args.scenario == "crowd":
         cfg = crowd_preset(5, args.crowd_rule)
     else:
-        cfg = EnvConfig().replace(scenario={"split": args.split})
+        cfg = EnvConfig().replace(scenario={"split": _split(args)})
     if args.humans is not None:
         cfg = cfg.replace(
             scenario={
@@ -34,6 +34,14 @@ def _config(args: argparse.Namespace) -> EnvConfig:
     return cfg.replace(action="continuous")
 
 
+def _split(args: argparse.Namespace) -> str:
+    """The layouts' split: ``--split``, else those of the episode seeds (validation seeds in
+    validation layouts, so that choosing a checkpoint never sees the test layouts)."""
+    if args.split:
+        return args.split
+    return "val" if getattr(args, "seeds", "test") == "val" else "test"
+
+
 def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--policy", choices=["orca", "planner", "hero"], default="orca")
     p.add_argument("--checkpoint", default=None,
@@ -43,8 +51,9 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenario", choices=["crowd", "crowd+env"], default="crowd")
     p.add_argument("--crowd-rule", choices=["circle_crossing", "square_crossing"],
                    default="circle_crossing")  # fmt: skip
-    p.add_argument("--split", choices=["train", "val", "test"], default="test",
-                   help="crowd+env: layouts of this split (default test)")  # fmt: skip
+    p.add_argument("--split", choices=["train", "val", "test"], default=None,
+                   help="crowd+env: layouts of this split (default: val with --seeds val, "
+                        "else test)")  # fmt: skip
     p.add_argument("--humans", type=int, default=None,
                    help="crowd size (crowd+env: capped by --humans-per-m2)")  # fmt: skip
     p.add_argument("--humans-per-m2", type=float, default=None,
