@@ -28,7 +28,7 @@ def test_render_records_the_eval_episode_of_its_index(tmp_path, capsys):
     CFG.to_yaml(cfg)
     assert main(["eval", "--policy", "orca", "--config", str(cfg), "--episodes", "3",
                  "--out", str(tmp_path / "ev"), "--json"]) == 0  # fmt: skip
-    rows = list(csv.DictReader(open(tmp_path / "ev" / "episodes.csv")))
+    rows = list(csv.DictReader((tmp_path / "ev" / "episodes.csv").read_text().splitlines()))
     capsys.readouterr()
     assert main(["render", "--policy", "orca", "--config", str(cfg), "--seed", "2",
                  "--out", str(tmp_path / "ep.gif")]) == 0  # fmt: skip

@@ -170,15 +170,16 @@ def _render(
     *,
     episode: int = 0,
 ) -> str:
-    """Record the episode of ``seed``; in layouts on layout ``episode mod L``, as
-    :func:`heronav.bench.evaluate` assigns layouts to episode ``episode`` of a run."""
+    """Record the episode of ``seed``; in layouts on the layout that
+    :func:`heronav.bench.evaluate` gives episode ``episode`` of a run."""
+    from heronav.bench.runner import episode_layout
     from heronav.envs import HeroNavEnv
     from heronav.envs.render import record, run_episode, trajectory_figure
     from heronav.sim import OUTCOMES
 
     env = HeroNavEnv(cfg, render_mode="rgb_array")
-    n_layouts = len(env.sim.layout_names)
-    options = {"layout": episode % n_layouts} if n_layouts else None
+    layout = episode_layout(episode, len(env.sim.layout_names))
+    options = None if layout is None else {"layout": layout}
     states, infos = run_episode(
         env,
         lambda env, obs: pol.actions(env.sim, env.state)[0].astype(np.float32),

@@ -1,7 +1,8 @@
 """Evaluation runner: a policy over fixed seeds on the batched env, per-episode rows out
 (STYLE.md 11: benchmarks as data). Episodes are assigned to sub-envs statically in seed order;
 episode ``k`` uses seed ``seeds[k]`` and, in ``crowd+env``, layout ``k mod L`` of the pool
-(evenly over the test layouts, as the paper samples "evenly in the testing environments").
+(evenly over the test layouts, as the paper samples "evenly in the testing environments";
+:func:`episode_layout`).
 """
 
 from __future__ import annotations
@@ -15,6 +16,12 @@ from heronav.bench.metrics import EpisodeAccumulator
 from heronav.envs import HeroNavVectorEnv
 from heronav.envs.info import INFO_KEYS
 from heronav.sim import EnvConfig, Simulator, WorldState
+
+
+def episode_layout(episode: int, n_layouts: int) -> int | None:
+    """The pool layout of evaluation episode ``episode`` (None in open space): ``episode mod L``,
+    whichever run the episode is in (:func:`evaluate`, ``heronav render --seed``)."""
+    return episode % n_layouts if n_layouts else None
 
 
 class ClassicalPolicy(Protocol):
@@ -72,8 +79,9 @@ def evaluate(
         sd: list[int | None] = [None] * n_env
         sd[e] = int(seeds[k])
         opts: dict[str, Any] = {"reset_mask": mask}
-        if n_layouts:
-            opts["layout"] = (first_episode + k) % n_layouts
+        layout = episode_layout(first_episode + k, n_layouts)
+        if layout is not None:
+            opts["layout"] = layout
         venv.reset(seed=sd, options=opts)
         episode_of[e] = k
         acc[e] = EpisodeAccumulator(cfg.reward.gamma, cfg.dt_s, cfg.robot.v_pref)

@@ -80,7 +80,7 @@ def pack_obstacles(sets: Sequence[ObstacleSet], range_m: float) -> PackedObstacl
     obs_i = np.ascontiguousarray(np.concatenate(obs_i), dtype=np.int64)
     return PackedObstacles(
         np.ascontiguousarray(np.concatenate(obs_f), dtype=np.float64),
-        np.ascontiguousarray(np.hstack([obs_i, successor_meets(obs_i)])),
+        np.hstack([obs_i, successor_meets(obs_i)]),
         np.asarray(grid_f, dtype=np.float64).reshape(-1, 3),
         np.asarray(grid_i, dtype=np.int64).reshape(-1, 3),
         np.ascontiguousarray(np.concatenate(ptrs), dtype=np.int64),
