@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from heronav.bench import evaluate, summarize
 from heronav.bench.seeds import episode_seeds
 from heronav.policies import GeodesicOrca, OrcaStar
+from heronav.policies.orca_star import PLANNER_HORIZON_OBST_S
 from heronav.sim import EnvConfig, Simulator, crowd_preset
+from heronav.sim.config import ConfigError
+from heronav.train.config import TrainConfig
 
 
 def test_orca_star_goes_straight_to_the_goal_without_humans():
@@ -34,3 +38,22 @@ def test_planner_beats_straight_line_orca_in_layouts():
     orca = summarize(evaluate(OrcaStar(), cfg, seeds, n_env=4))
     plan = summarize(evaluate(GeodesicOrca(), cfg, seeds, n_env=4))
     assert plan["sr"] >= orca["sr"] and plan["sr"] >= 0.75
+
+
+def test_planner_keeps_its_own_obstacle_horizon():
+    # With the pedestrians' 5 s horizon ORCA lets the robot close on a wall ahead at only about
+    # (distance - radius) / 5 s; the planner's shorter horizon gets it there sooner.
+    cfg = EnvConfig().replace(scenario={"n_humans": 0, "min_geodesic_m": 3.0})
+    seeds = episode_seeds("test", 12)
+    slow = summarize(evaluate(GeodesicOrca(time_horizon_obst=None), cfg, seeds, n_env=4))
+    fast = summarize(evaluate(GeodesicOrca(), cfg, seeds, n_env=4))
+    assert GeodesicOrca().time_horizon_obst == PLANNER_HORIZON_OBST_S
+    assert OrcaStar().time_horizon_obst is None
+    assert fast["sr"] >= slow["sr"] and fast["as"] < slow["as"]
+
+
+def test_obstacle_horizon_must_be_positive():
+    with pytest.raises(ValueError, match="time_horizon_obst"):
+        OrcaStar(time_horizon_obst=0.0)
+    with pytest.raises(ConfigError, match="time_horizon_obst"):
+        TrainConfig.from_dict({"il": {"time_horizon_obst": -1.0}})

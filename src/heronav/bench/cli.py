@@ -66,6 +66,13 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         default=1.0,
         help="the robot's ORCA share (1: ORCA*, 0.5: CrowdNav's ORCA robot)",
     )
+    p.add_argument(
+        "--time-horizon-obst",
+        type=float,
+        default=None,
+        help="orca/planner: the robot's obstacle horizon in s (default: 5 for orca, the "
+        "pedestrians' as CrowdNav's robot; 0.5 for planner)",
+    )
     p.add_argument("--config", default=None, help="an EnvConfig YAML (overrides --scenario)")
 
 
@@ -112,7 +119,8 @@ def _policy(args: argparse.Namespace, cfg: EnvConfig):
         return HeroPolicy(model, cfg.replace(reward=trained_cfg.reward)), cfg
     from heronav.policies import make_policy
 
-    return make_policy(args.policy, responsibility=args.responsibility), cfg
+    kw = {} if args.time_horizon_obst is None else {"time_horizon_obst": args.time_horizon_obst}
+    return make_policy(args.policy, responsibility=args.responsibility, **kw), cfg
 
 
 def run_eval(args: argparse.Namespace) -> int:

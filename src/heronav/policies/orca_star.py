@@ -9,6 +9,8 @@ ORCA robot, which wrongly assumes they reciprocate.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from heronav.crowd import orca_velocities
@@ -25,6 +27,11 @@ def _pref(target: np.ndarray, pos: np.ndarray, speed: float, push: np.ndarray) -
     return d * scale
 
 
+PLANNER_HORIZON_OBST_S = 0.5
+"""The planner's obstacle horizon (s), chosen on validation episodes (docs/env.md "An honest
+planner")."""
+
+
 class OrcaStar:
     """ORCA* : the robot runs ORCA with the obstacle constraints straight toward its goal.
 
@@ -34,18 +41,28 @@ class OrcaStar:
         safety_m: extra radius for every agent in the robot's solve (CrowdNav's
             ``safety_space``).
         visible_only: consider only the pedestrians inside the observation window.
+        time_horizon_obst: the robot's obstacle horizon (s) in its own solve; None: the
+            pedestrians' (``EnvConfig.crowd``'s ORCA parameters, CrowdNav's 5 s).
     """
 
     name = "orca"
 
     def __init__(
-        self, *, responsibility: float = 1.0, safety_m: float = 0.0, visible_only: bool = False
+        self,
+        *,
+        responsibility: float = 1.0,
+        safety_m: float = 0.0,
+        visible_only: bool = False,
+        time_horizon_obst: float | None = None,
     ) -> None:
         if not 0.0 <= responsibility <= 1.0:
             raise ValueError(f"responsibility: {responsibility} outside [0, 1]")
         self.responsibility = float(responsibility)
         self.safety_m = float(safety_m)
         self.visible_only = bool(visible_only)
+        if time_horizon_obst is not None and not time_horizon_obst > 0:
+            raise ValueError(f"time_horizon_obst: {time_horizon_obst} must be > 0 (s) or None")
+        self.time_horizon_obst = time_horizon_obst
 
     def targets(self, sim: Simulator, state: WorldState) -> tuple[np.ndarray, np.ndarray]:
         """Steering targets ``(E, 2)`` and whether each is an intermediate waypoint."""
@@ -73,6 +90,9 @@ class OrcaStar:
             d = np.abs(state.ped_pos - state.robot_pos[:, None])
             peds &= (d[..., 0] <= half) & (d[..., 1] <= half)
         active[:, 1:] = peds
+        params = sim.orca_params
+        if self.time_horizon_obst is not None:
+            params = replace(params, time_horizon_obst=float(self.time_horizon_obst))
         resp = None
         if self.responsibility != 0.5:
             resp = np.full((ne, n + 1, n + 1), 0.5)
@@ -84,7 +104,7 @@ class OrcaStar:
             radii,
             vmax,
             sim.obstacles_for(state),
-            sim.orca_params,
+            params,
             resp,
             active=active,
         )
@@ -112,13 +132,23 @@ class GeodesicOrca(OrcaStar):
     At each episode start the robot plans a shortest path on the layout's grid inflated by its
     radius plus ``margin_m`` (``heronav.layouts.geodesic_path``) and steers by ORCA (full
     responsibility, obstacle constraints) toward the next waypoint, passing it within
-    ``reach_m``. In open space it is :class:`OrcaStar`.
+    ``reach_m``. Its obstacle horizon is :data:`PLANNER_HORIZON_OBST_S` (``None``: the
+    pedestrians' 5 s, as ORCA*): with 5 s ORCA lets the robot approach a wall ahead at only
+    about (distance - radius) / 5 s, and in empty flats the planner timed out in 0.30 of the
+    episodes (docs/env.md "An honest planner"). In open space it is :class:`OrcaStar`.
     """
 
     name = "planner"
 
-    def __init__(self, *, margin_m: float = 0.05, reach_m: float = 0.4, **kw) -> None:
-        super().__init__(**kw)
+    def __init__(
+        self,
+        *,
+        margin_m: float = 0.05,
+        reach_m: float = 0.4,
+        time_horizon_obst: float | None = PLANNER_HORIZON_OBST_S,
+        **kw,
+    ) -> None:
+        super().__init__(time_horizon_obst=time_horizon_obst, **kw)
         self.margin_m = float(margin_m)
         self.reach_m = float(reach_m)
         self._paths: dict[int, tuple[tuple, np.ndarray]] = {}

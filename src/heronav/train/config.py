@@ -22,6 +22,9 @@ class ILConfig(ConfigBase):
     responsibility: float = _f(1.0, 0.0, 1.0)
     """The expert's ORCA share toward pedestrians (1: ORCA*, they ignore the robot; 0.5:
     CrowdNav's ORCA robot)."""
+    time_horizon_obst: float | None = _f(None, 1e-3)
+    """The expert's obstacle horizon (s) in its ORCA solve; None: the pedestrians' (5 s),
+    which the shipped models' demonstrations used (docs/env.md "An honest planner")."""
     successful_only: bool = False
     """Fit the value to the returns of the demonstrations that reached the goal only
     (docs/decisions.md "Imitation"); all of them stay in the replay memory for RL."""

@@ -386,7 +386,11 @@ class Trainer:
         try:
             # Imitation: demonstrations, then the fit.
             if cfg.il.episodes and pr["il_episodes"] < cfg.il.episodes:
-                expert = make_policy(cfg.expert, responsibility=cfg.il.responsibility)
+                expert = make_policy(
+                    cfg.expert,
+                    responsibility=cfg.il.responsibility,
+                    time_horizon_obst=cfg.il.time_horizon_obst,
+                )
                 while pr["il_episodes"] < cfg.il.episodes:
                     n = min(ne, cfg.il.episodes - pr["il_episodes"])
                     st = self.collect(self._seeds("il", pr["il_episodes"], n), epsilon=0.0,
