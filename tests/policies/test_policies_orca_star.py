@@ -53,7 +53,8 @@ def test_planner_keeps_its_own_obstacle_horizon():
 
 
 def test_obstacle_horizon_must_be_positive():
-    with pytest.raises(ValueError, match="time_horizon_obst"):
-        OrcaStar(time_horizon_obst=0.0)
+    for bad in (0.0, -1.0, float("inf"), float("nan")):
+        with pytest.raises(ValueError, match="time_horizon_obst"):
+            OrcaStar(time_horizon_obst=bad)
     with pytest.raises(ConfigError, match="time_horizon_obst"):
         TrainConfig.from_dict({"il": {"time_horizon_obst": -1.0}})

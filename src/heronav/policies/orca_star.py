@@ -9,6 +9,7 @@ ORCA robot, which wrongly assumes they reciprocate.
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -60,9 +61,11 @@ class OrcaStar:
         self.responsibility = float(responsibility)
         self.safety_m = float(safety_m)
         self.visible_only = bool(visible_only)
-        if time_horizon_obst is not None and not time_horizon_obst > 0:
-            raise ValueError(f"time_horizon_obst: {time_horizon_obst} must be > 0 (s) or None")
-        self.time_horizon_obst = time_horizon_obst
+        if time_horizon_obst is not None and not 0 < time_horizon_obst < math.inf:
+            raise ValueError(
+                f"time_horizon_obst: {time_horizon_obst} must be a finite number > 0 (s) or None"
+            )
+        self.time_horizon_obst = None if time_horizon_obst is None else float(time_horizon_obst)
 
     def targets(self, sim: Simulator, state: WorldState) -> tuple[np.ndarray, np.ndarray]:
         """Steering targets ``(E, 2)`` and whether each is an intermediate waypoint."""
@@ -92,7 +95,7 @@ class OrcaStar:
         active[:, 1:] = peds
         params = sim.orca_params
         if self.time_horizon_obst is not None:
-            params = replace(params, time_horizon_obst=float(self.time_horizon_obst))
+            params = replace(params, time_horizon_obst=self.time_horizon_obst)
         resp = None
         if self.responsibility != 0.5:
             resp = np.full((ne, n + 1, n + 1), 0.5)
