@@ -32,21 +32,29 @@ def test_orca_star_avoids_a_pedestrian_in_its_way():
     assert abs(v[0]) > 0.05  # sidesteps
 
 
-def test_planner_beats_straight_line_orca_in_layouts():
+def _empty_layouts(policy) -> dict:
+    """``policy``'s summary over 12 test episodes in layouts without pedestrians."""
     cfg = EnvConfig().replace(scenario={"n_humans": 0, "min_geodesic_m": 3.0})
-    seeds = episode_seeds("test", 12)
-    orca = summarize(evaluate(OrcaStar(), cfg, seeds, n_env=4))
-    plan = summarize(evaluate(GeodesicOrca(), cfg, seeds, n_env=4))
+    return summarize(evaluate(policy, cfg, episode_seeds("test", 12), n_env=4))
+
+
+@pytest.fixture(scope="module")
+def planner_empty() -> dict:
+    """The planner (its default horizon) in :func:`_empty_layouts`, shared by two tests."""
+    return _empty_layouts(GeodesicOrca())
+
+
+def test_planner_beats_straight_line_orca_in_layouts(planner_empty):
+    orca = _empty_layouts(OrcaStar())
+    plan = planner_empty
     assert plan["sr"] >= orca["sr"] and plan["sr"] >= 0.75
 
 
-def test_planner_keeps_its_own_obstacle_horizon():
+def test_planner_keeps_its_own_obstacle_horizon(planner_empty):
     # With the pedestrians' 5 s horizon ORCA lets the robot close on a wall ahead at only about
     # (distance - radius) / 5 s; the planner's shorter horizon gets it there sooner.
-    cfg = EnvConfig().replace(scenario={"n_humans": 0, "min_geodesic_m": 3.0})
-    seeds = episode_seeds("test", 12)
-    slow = summarize(evaluate(GeodesicOrca(time_horizon_obst=None), cfg, seeds, n_env=4))
-    fast = summarize(evaluate(GeodesicOrca(), cfg, seeds, n_env=4))
+    slow = _empty_layouts(GeodesicOrca(time_horizon_obst=None))
+    fast = planner_empty
     assert GeodesicOrca().time_horizon_obst == PLANNER_HORIZON_OBST_S
     assert OrcaStar().time_horizon_obst is None
     assert fast["sr"] >= slow["sr"] and fast["as"] < slow["as"]

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from heronav.policies.orca_star import PLANNER_HORIZON_OBST_S
 from heronav.sim import EnvConfig, crowd_preset
 
 
@@ -70,8 +71,8 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         "--time-horizon-obst",
         type=float,
         default=None,
-        help="orca/planner: the robot's obstacle horizon in s (default: 5 for orca, the "
-        "pedestrians' as CrowdNav's robot; 0.5 for planner)",
+        help="orca/planner: the robot's obstacle horizon in s (default: the pedestrians' for "
+        f"orca, as CrowdNav's robot; {PLANNER_HORIZON_OBST_S:g} for planner)",
     )
     p.add_argument("--config", default=None, help="an EnvConfig YAML (overrides --scenario)")
 
