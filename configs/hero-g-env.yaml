@@ -14,7 +14,7 @@ hero:
 il:
   episodes: 2000
   expert: planner
-  successful_only: true  # the planner succeeds in about 0.38 of them (docs/env.md)
+  successful_only: true  # the planner succeeds in about 0.38 of them (docs/decisions.md "Imitation")
   time_horizon_obst: 0.5  # the planner's own obstacle horizon (docs/env.md "An honest planner")
   updates: 3000
   lr: 0.001
