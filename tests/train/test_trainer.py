@@ -115,6 +115,14 @@ def test_checkpoint_resumes_to_the_same_next_step(tmp_path):
     assert any(r["phase"] == "val" for r in rows(a))
     model, env_cfg, extra = load_checkpoint(a / "best.pt")
     assert env_cfg == cfg.env and "val" in extra
+    # every validation keeps its model, named by the RL episodes, with the validation row
+    val_rows = [r for r in rows(a) if r["phase"] == "val"]
+    kept = sorted((a / "checkpoints").glob("rl_*.pt"))
+    assert [p.name for p in kept] == [f"rl_{int(r['episodes']):06d}.pt" for r in val_rows]
+    for p, r in zip(kept, val_rows, strict=True):
+        _, _, ex = load_checkpoint(p)
+        assert ex["episodes"] == int(r["episodes"])
+        assert ex["val"]["sr"] == pytest.approx(float(r["sr"]))
 
 
 def test_train_and_eval_command_line(tmp_path, capsys):

@@ -37,5 +37,5 @@ def run_train(args: argparse.Namespace) -> int:
     if summary is not None:
         keys = ("sr", "cp", "co", "timeout", "ar", "episodes")
         print(json.dumps({k: summary[k] for k in keys}))
-    print(f"run directory: {out} (best.pt, last.pt, log.csv, tb/)")
+    print(f"run directory: {out} (best.pt, checkpoints/, last.pt, log.csv, tb/)")
     return 0

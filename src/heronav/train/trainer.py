@@ -455,15 +455,22 @@ class Trainer:
         self._log({"phase": "val", **{k: s[k] for k in ("sr", "cp", "co", "timeout", "ar")},
                    "episodes": pr["episodes"], "env_steps": pr["env_steps"],
                    "updates": pr["updates"]})  # fmt: skip
+        extra = {
+            "val": {k: _plain(s[k]) for k in ("sr", "cp", "co", "timeout", "ar", "episodes")},
+            "episodes": pr["episodes"],
+        }
+        # Every validated model is kept (~0.5 MB each), so that the choice among them can be
+        # re-made on more episodes than the periodic validation's (docs/decisions.md
+        # "Training length").
+        save_checkpoint(
+            self.out / "checkpoints" / f"rl_{pr['episodes']:06d}.pt",
+            self.model,
+            self.env_cfg,
+            **extra,
+        )
         if (s["sr"], s["ar"]) > (pr["best_sr"], pr["best_ar"]):
             pr["best_sr"], pr["best_ar"] = float(s["sr"]), float(s["ar"])
-            save_checkpoint(
-                self.out / "best.pt",
-                self.model,
-                self.env_cfg,
-                val={k: _plain(s[k]) for k in ("sr", "cp", "co", "timeout", "ar", "episodes")},
-                episodes=pr["episodes"],
-            )
+            save_checkpoint(self.out / "best.pt", self.model, self.env_cfg, **extra)
         return s
 
 
