@@ -9,9 +9,12 @@ import json
 import pytest
 import torch
 
+from heronav.bench.clairvoyant import ClairvoyantExpert
 from heronav.cli import main
+from heronav.policies import make_policy
 from heronav.policies.lookahead import load_checkpoint
-from heronav.sim import crowd_preset
+from heronav.sim import EnvConfig, crowd_preset
+from heronav.sim.config import ConfigError
 from heronav.train.config import ILConfig, RLConfig, TrainConfig
 from heronav.train.trainer import Trainer
 
@@ -138,3 +141,19 @@ def test_train_and_eval_command_line(tmp_path, capsys):
     assert main(args) == 0
     res = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert res["episodes"] == 4 and 0.0 <= res["sr"] <= 1.0
+
+
+def test_clairvoyant_demonstrations_follow_their_plans(tmp_path):
+    env = EnvConfig().replace(action="discrete", scenario={"split": "train", "max_layouts": 3})
+    il = ILConfig(episodes=4, updates=5, expert="clairvoyant", time_horizon_obst=0.5)
+    cfg = TrainConfig(env=env, il=il, rl=RLConfig(episodes=4, n_env=4, buffer=2000), threads=1)
+    tr = Trainer(cfg, tmp_path)
+    expert = ClairvoyantExpert(make_policy("planner", time_horizon_obst=0.5), threads=2)
+    st = tr.collect(tr._seeds("il", 0, 4), epsilon=0.0, expert=expert)
+    # every found plan reaches the goal; the planner drives the other episodes
+    assert expert.found >= 1 and st["sr"] >= expert.found / 4
+
+
+def test_the_clairvoyant_expert_needs_layouts():
+    with pytest.raises(ConfigError, match="clairvoyant"):
+        _cfg().replace(il={"expert": "clairvoyant"})

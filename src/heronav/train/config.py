@@ -16,9 +16,12 @@ class ILConfig(ConfigBase):
 
     episodes: int = _f(1000, 0)
     """Expert demonstrations (0: no warm start)."""
-    expert: Literal["auto", "orca", "planner"] = "auto"
-    """``orca`` (ORCA*, open crowds), ``planner`` (geodesic waypoints + ORCA, layouts);
-    ``auto`` picks by scenario."""
+    expert: Literal["auto", "orca", "planner", "clairvoyant"] = "auto"
+    """``orca`` (ORCA*, open crowds), ``planner`` (geodesic waypoints + ORCA, layouts),
+    ``clairvoyant`` (plans made knowing the crowd's future, :mod:`heronav.bench.clairvoyant`;
+    layouts, holonomic; the planner where none is found); ``auto`` picks by scenario."""
+    plan_threads: int = _f(1, 1)
+    """Threads planning the ``clairvoyant`` expert's episodes."""
     responsibility: float = _f(1.0, 0.0, 1.0)
     """The expert's ORCA share toward pedestrians (1: ORCA*, they ignore the robot; 0.5:
     CrowdNav's ORCA robot)."""
@@ -94,6 +97,13 @@ class TrainConfig(ConfigBase):
             )
         if self.env.action != "discrete":
             raise ConfigError("TrainConfig.env.action: the lookahead needs 'discrete'")
+        if self.il.expert == "clairvoyant" and (
+            self.env.scenario.kind != "crowd+env" or self.env.robot.kinematics != "holonomic"
+        ):
+            raise ConfigError(
+                "TrainConfig.il.expert: 'clairvoyant' needs env.scenario.kind 'crowd+env' and "
+                "env.robot.kinematics 'holonomic'"
+            )
 
     @property
     def expert(self) -> str:

@@ -31,6 +31,7 @@ import torch
 import torch.nn.functional as F
 
 from heronav.bench import evaluate, summarize
+from heronav.bench.clairvoyant import ClairvoyantExpert
 from heronav.bench.seeds import episode_seeds
 from heronav.policies import make_policy
 from heronav.policies.lookahead import HeroModel, HeroPolicy, save_checkpoint
@@ -132,6 +133,8 @@ class Trainer:
         ]
         for e in range(ne):
             sim.reset_env(st, e, rngs[e])
+        if isinstance(expert, ClairvoyantExpert):
+            expert.begin(sim, st, rngs[:k])
         running = np.arange(ne) < k
         prev = np.full(ne, -1)
         recs: list[list[int]] = [[] for _ in range(ne)]
@@ -387,10 +390,12 @@ class Trainer:
             # Imitation: demonstrations, then the fit.
             if cfg.il.episodes and pr["il_episodes"] < cfg.il.episodes:
                 expert = make_policy(
-                    cfg.expert,
+                    "planner" if cfg.expert == "clairvoyant" else cfg.expert,
                     responsibility=cfg.il.responsibility,
                     time_horizon_obst=cfg.il.time_horizon_obst,
                 )
+                if cfg.expert == "clairvoyant":
+                    expert = ClairvoyantExpert(expert, threads=cfg.il.plan_threads)
                 while pr["il_episodes"] < cfg.il.episodes:
                     n = min(ne, cfg.il.episodes - pr["il_episodes"])
                     st = self.collect(self._seeds("il", pr["il_episodes"], n), epsilon=0.0,
