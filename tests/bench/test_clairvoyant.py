@@ -106,3 +106,19 @@ def test_the_search_needs_holonomic_robots(kinematics):
     venv.reset(seed=[0], options={"layout": 0})
     with pytest.raises(ValueError, match="kinematics"):
         plan_episode(venv.sim, venv.state, 0, venv.np_random_list[0])
+
+
+def test_threaded_planning_equals_planning_one_after_the_other():
+    from heronav.bench.clairvoyant import ClairvoyantExpert
+    from heronav.policies import make_policy
+
+    venv = HeroNavVectorEnv(4, CFG)
+    venv.reset(seed=11, options={"layout": 2})
+    plans = []
+    for threads in (1, 2):
+        ex = ClairvoyantExpert(make_policy("planner"), threads=threads)
+        ex.begin(venv.sim, venv.state, venv.np_random_list)
+        plans.append(ex._plans)
+    assert sum(p is not None for p in plans[0]) >= 1
+    for a, b in zip(*plans, strict=True):
+        assert (a is None and b is None) or np.array_equal(a, b)

@@ -264,7 +264,7 @@ class _LayoutCache:
         return self.lattices[lay.name]
 
 
-def plan_episode(
+def search_inputs(
     sim: Simulator,
     state: WorldState,
     e: int,
@@ -274,11 +274,9 @@ def plan_episode(
     dedup_m: float = DEDUP_M,
     sample_m: float = SAMPLE_M,
     max_states: int = 2_000_000,
-) -> Plan:
-    """Search env ``e``'s episode (from its current step) with the crowd's future known.
-
-    ``cache`` holds the obstacle lattices (its ``lattice_m`` sets their spacing); ``dedup_m``
-    and ``sample_m`` are :data:`DEDUP_M` and :data:`SAMPLE_M`."""
+) -> tuple:
+    """Everything the search of env ``e``'s episode needs (the crowd's future included), as the
+    arguments of :func:`search`. Steps the simulator, so not for concurrent threads."""
     cfg = sim.cfg
     if cfg.robot.kinematics != "holonomic":
         raise ValueError("clairvoyant search: robot.kinematics must be 'holonomic'")
@@ -293,13 +291,12 @@ def plan_episode(
     segs = np.ascontiguousarray(sim.segments[sim.segment_offsets[li] : sim.segment_offsets[li + 1]])
     radius = max(cfg.robot.radius_m - lay.resolution_m, 0.0)
     field = geodesic_distance_field(lay, state.robot_goal[e], radius)
-    vel = action_table(cfg.robot.v_pref, "holonomic")
-    n, acts, alive = _search(
+    return (
         state.robot_pos[e].astype(np.float64),
         state.robot_goal[e].astype(np.float64),
         np.ascontiguousarray(peds, dtype=np.float64),
         active.astype(np.bool_),
-        vel,
+        action_table(cfg.robot.v_pref, "holonomic"),
         cfg.dt_s,
         cfg.robot.radius_m,
         cfg.crowd.radius_m,
@@ -318,13 +315,26 @@ def plan_episode(
         sample_m,
         max_states,
     )
+
+
+def search(inputs: tuple) -> Plan:
+    """The search on :func:`search_inputs` (compiled, without the GIL: threads may share it)."""
+    n, acts, alive = _search(*inputs)
     if n > 0:
         status = "found"
     elif n == -2:
         status = "budget"
     else:
-        status = "late" if alive == steps else "trapped"
+        status = "late" if alive == inputs[2].shape[0] - 1 else "trapped"
     return Plan(status, acts, int(alive))
+
+
+def plan_episode(sim: Simulator, state: WorldState, e: int, rng: np.random.Generator, **kw) -> Plan:
+    """Search env ``e``'s episode (from its current step) with the crowd's future known.
+
+    ``kw``: ``cache`` (the obstacle lattices; its ``lattice_m`` sets their spacing),
+    ``dedup_m``, ``sample_m`` (:data:`DEDUP_M`, :data:`SAMPLE_M`) and ``max_states``."""
+    return search(search_inputs(sim, state, e, rng, **kw))
 
 
 class ClairvoyantExpert:
@@ -347,20 +357,17 @@ class ClairvoyantExpert:
 
     def begin(self, sim: Simulator, state: WorldState, rngs: Sequence[np.random.Generator]):
         """Plan the episodes of envs ``0 .. len(rngs) - 1`` from their current step."""
-        for e in range(len(rngs)):  # lattices are built once, before any thread uses them
-            self._cache.lattice(sim, int(state.layout[e]))
-
-        def one(e: int) -> np.ndarray | None:
-            p = plan_episode(sim, state, e, rngs[e], cache=self._cache)
-            return p.actions if p.status == "found" else None
-
+        # the crowd's futures step the shared simulator: one after the other; the searches
+        # are compiled without the GIL and may run in threads
+        inputs = [search_inputs(sim, state, e, g, cache=self._cache) for e, g in enumerate(rngs)]
         if self.threads > 1:
             from concurrent.futures import ThreadPoolExecutor
 
             with ThreadPoolExecutor(self.threads) as ex:
-                plans = list(ex.map(one, range(len(rngs))))
+                found = list(ex.map(search, inputs))
         else:
-            plans = [one(e) for e in range(len(rngs))]
+            found = [search(x) for x in inputs]
+        plans = [p.actions if p.status == "found" else None for p in found]
         self._plans = plans + [None] * (state.n_env - len(plans))
         self._t0 = state.t.copy()
         self.table = action_table(sim.cfg.robot.v_pref, "holonomic") / sim.cfg.robot.v_pref
