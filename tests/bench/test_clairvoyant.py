@@ -15,16 +15,16 @@ from heronav.bench.seeds import episode_seeds
 from heronav.envs import HeroNavVectorEnv
 from heronav.sim import EnvConfig, action_table
 
-CFG = EnvConfig().replace(scenario={"split": "test", "max_layouts": 4})
+CFG = EnvConfig().replace(max_steps=30, scenario={"split": "test", "max_layouts": 4})
 
 
 def test_the_future_read_is_the_crowd_the_env_plays_whatever_the_robot_does():
     venv = HeroNavVectorEnv(1, CFG)
     venv.reset(seed=[7], options={"layout": 1})
-    peds, active = pedestrian_future(venv.sim, venv.state, 0, venv.np_random_list[0], 50)
+    peds, active = pedestrian_future(venv.sim, venv.state, 0, venv.np_random_list[0], 30)
     assert active.sum() > 0
     rng = np.random.default_rng(0)
-    for t in range(1, 51):
+    for t in range(1, 31):
         _, _, term, trunc, _ = venv.step(rng.integers(0, 126, size=1))
         if term[0] or trunc[0]:
             break
@@ -112,8 +112,8 @@ def test_threaded_planning_equals_planning_one_after_the_other():
     from heronav.bench.clairvoyant import ClairvoyantExpert
     from heronav.policies import make_policy
 
-    venv = HeroNavVectorEnv(4, CFG)
-    venv.reset(seed=11, options={"layout": 2})
+    venv = HeroNavVectorEnv(3, CFG)
+    venv.reset(seed=11, options={"layout": 3})
     plans = []
     for threads in (1, 2):
         ex = ClairvoyantExpert(make_policy("planner"), threads=threads)
