@@ -11,16 +11,17 @@ from __future__ import annotations
 
 import argparse
 import csv
-import os
-import tempfile
+import io
 import time
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 
 from heronav.bench.clairvoyant import DEDUP_M, LATTICE_M, SAMPLE_M, run
 from heronav.bench.metrics import wilson_interval
 from heronav.bench.seeds import episode_seeds
+from heronav.predict.train import _atomic_text
 from heronav.sim import EnvConfig
 
 
@@ -66,13 +67,11 @@ def main() -> None:
     if found:
         print(f"  plan length: mean {np.mean(found):.1f} steps, median {np.median(found):.0f}")
     if args.out:
-        d = os.path.dirname(os.path.abspath(args.out))
-        fd, tmp = tempfile.mkstemp(dir=d, suffix=".tmp")
-        with os.fdopen(fd, "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(rows[0]))
-            w.writeheader()
-            w.writerows(rows)
-        os.replace(tmp, args.out)
+        buf = io.StringIO(newline="")
+        w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+        _atomic_text(Path(args.out), buf.getvalue())
 
 
 if __name__ == "__main__":

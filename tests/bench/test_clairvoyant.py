@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from heronav.bench.clairvoyant import _search, pedestrian_future, plan_episode, run
+from heronav.bench.clairvoyant import _search, pedestrian_futures, plan_episode, run
 from heronav.bench.runner import episode_layout
 from heronav.bench.seeds import episode_seeds
 from heronav.envs import HeroNavVectorEnv
@@ -21,7 +21,8 @@ CFG = EnvConfig().replace(max_steps=30, scenario={"split": "test", "max_layouts"
 def test_the_future_read_is_the_crowd_the_env_plays_whatever_the_robot_does():
     venv = HeroNavVectorEnv(1, CFG)
     venv.reset(seed=[7], options={"layout": 1})
-    peds, active = pedestrian_future(venv.sim, venv.state, 0, venv.np_random_list[0], 30)
+    peds, active = pedestrian_futures(venv.sim, venv.state, venv.np_random_list, 30)
+    peds, active = peds[0], active[0]
     assert active.sum() > 0
     rng = np.random.default_rng(0)
     for t in range(1, 31):

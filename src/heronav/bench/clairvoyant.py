@@ -39,7 +39,7 @@ import numpy as np
 from numba import njit
 
 from heronav.envs import HeroNavVectorEnv
-from heronav.layouts import geodesic_distance_field
+from heronav.layouts import goal_distance_field
 from heronav.sim import OUTCOMES, EnvConfig, Simulator, WorldState, action_table
 from heronav.sim.collision import _point_segment_sq, _segment_segment
 
@@ -49,6 +49,12 @@ SAMPLE_M = 0.05
 """Largest spacing of the obstacle samples along a step."""
 DEDUP_M = 0.05
 """One robot position is kept per cell of this side and step."""
+LATE, BUDGET, TRAPPED = -1, -2, -3
+"""The search's codes without a plan: positions survive to the step limit but none reaches the
+goal; the state budget ran out; every position is hit before the limit."""
+_STATUS = {LATE: "late", BUDGET: "budget", TRAPPED: "trapped"}
+_IDLE = np.random.default_rng(0)
+"""Generator for the envs whose crowd is not asked for (each env draws from its own only)."""
 GEODESIC_SLACK = 1.09
 """The 8-connected grid distance exceeds the true geodesic by at most ~8.2 %; a position whose
 grid distance to the goal exceeds the remaining reach times this is pruned."""
@@ -109,10 +115,10 @@ def _search(
 ):
     """Breadth-first search over (step, position cell) with known pedestrians.
 
-    Returns ``(steps, actions, alive)``: the plan's length and its action indices (``steps =
-    -1``: none found, ``-2``: the state budget ran out) and the number of steps some collision-
-    free position survived (``n_steps`` unless every position was hit earlier; positions too far
-    from the goal to arrive in time count as surviving)."""
+    Returns ``(steps, actions, alive)``: the plan's length and its action indices, or a code
+    without a plan (:data:`LATE`, :data:`BUDGET`, :data:`TRAPPED`), and the number of steps
+    some collision-free position survived (``n_steps`` unless every position was hit earlier;
+    positions too far from the goal to arrive in time count as surviving)."""
     n_steps = peds.shape[0] - 1
     n_act = vel.shape[0]
     pos = np.empty((max_states, 2))
@@ -202,7 +208,7 @@ def _search(
                     continue
                 stamp[cr, cc] = t + 1
                 if n >= max_states:
-                    return -2, np.empty(0, dtype=np.int64), t
+                    return BUDGET, np.empty(0, dtype=np.int64), t
                 pos[n, 0] = p1x
                 pos[n, 1] = p1y
                 parent[n] = s
@@ -210,26 +216,27 @@ def _search(
                 n += 1
         lo, hi = hi, n
         if lo == hi:  # every position was hit (trapped), or is too far to arrive in time
-            return -1, np.empty(0, dtype=np.int64), n_steps if free else t
-    return -1, np.empty(0, dtype=np.int64), n_steps
+            if free:
+                return LATE, np.empty(0, dtype=np.int64), n_steps
+            return TRAPPED, np.empty(0, dtype=np.int64), t
+    return LATE, np.empty(0, dtype=np.int64), n_steps
 
 
-def pedestrian_future(
-    sim: Simulator, state: WorldState, e: int, rng: np.random.Generator, steps: int
+def pedestrian_futures(
+    sim: Simulator, state: WorldState, rngs: Sequence[np.random.Generator], steps: int
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``(steps + 1, N, 2)`` positions of env ``e``'s pedestrians from now on, and their
-    ``(N,)`` active mask, from copies of the state and generator with the robot standing still
-    (the pedestrians do not see the robot, so its motion does not change theirs)."""
+    """``(E, steps + 1, N, 2)`` positions of every env's pedestrians from now on and their
+    ``(E, N)`` active mask, from one rollout of copies of the state and of the envs' generators
+    (``rngs``, one per env) with the robot standing still: the pedestrians do not see the robot,
+    so its motion does not change theirs."""
     st = copy.deepcopy(state)
-    g = copy.deepcopy(rng)
-    rngs = [copy.deepcopy(rng) for _ in range(st.n_env)]
-    rngs[e] = g
-    out = [st.ped_pos[e].copy()]
+    gens = [copy.deepcopy(g) for g in rngs]
+    out = [st.ped_pos.copy()]
     still = np.zeros((st.n_env, 2))
     for _ in range(steps):
-        st, _ = sim.step(st, still, rngs)
-        out.append(st.ped_pos[e].copy())
-    return np.stack(out), st.ped_active[e].copy()
+        st, _ = sim.step(st, still, gens)
+        out.append(st.ped_pos.copy())
+    return np.stack(out, axis=1), st.ped_active.copy()
 
 
 @dataclass
@@ -247,9 +254,10 @@ class Plan:
 class _LayoutCache:
     def __init__(self, lattice_m: float = LATTICE_M) -> None:
         self.lattice_m = lattice_m
-        self.lattices: dict[str, tuple[np.ndarray, float, float]] = {}
+        self.lattices: dict[str, tuple[np.ndarray, float, float, np.ndarray]] = {}
 
-    def lattice(self, sim: Simulator, li: int) -> tuple[np.ndarray, float, float]:
+    def lattice(self, sim: Simulator, li: int) -> tuple[np.ndarray, float, float, np.ndarray]:
+        """``(lattice, x0, y0, segments)`` of pool layout ``li``."""
         lay = sim.layout(li)
         if lay.name not in self.lattices:
             segs = np.ascontiguousarray(
@@ -260,7 +268,8 @@ class _LayoutCache:
             step = self.lattice_m
             w = int(math.ceil((x_hi - x_lo + 1.0) / step)) + 1
             h = int(math.ceil((y_hi - y_lo + 1.0) / step)) + 1
-            self.lattices[lay.name] = (_distance_lattice(segs, x0, y0, h, w, step), x0, y0)
+            lat = _distance_lattice(segs, x0, y0, h, w, step)
+            self.lattices[lay.name] = (lat, x0, y0, segs)
         return self.lattices[lay.name]
 
 
@@ -268,15 +277,17 @@ def search_inputs(
     sim: Simulator,
     state: WorldState,
     e: int,
-    rng: np.random.Generator,
+    peds: np.ndarray,
+    active: np.ndarray,
     *,
     cache: _LayoutCache | None = None,
     dedup_m: float = DEDUP_M,
     sample_m: float = SAMPLE_M,
     max_states: int = 2_000_000,
 ) -> tuple:
-    """Everything the search of env ``e``'s episode needs (the crowd's future included), as the
-    arguments of :func:`search`. Steps the simulator, so not for concurrent threads."""
+    """Everything the search of env ``e``'s episode needs, as the arguments of :func:`search`;
+    ``peds (T + 1, N, 2)`` and ``active (N,)``: its crowd from now to the step limit
+    (:func:`pedestrian_futures`)."""
     cfg = sim.cfg
     if cfg.robot.kinematics != "holonomic":
         raise ValueError("clairvoyant search: robot.kinematics must be 'holonomic'")
@@ -284,13 +295,9 @@ def search_inputs(
     if li < 0:
         raise ValueError("clairvoyant search: the episode has no layout (crowd+env only)")
     cache = cache or _LayoutCache()
-    steps = cfg.max_steps - int(state.t[e])
-    peds, active = pedestrian_future(sim, state, e, rng, steps)
     lay = sim.layout(li)
-    lat, lx0, ly0 = cache.lattice(sim, li)
-    segs = np.ascontiguousarray(sim.segments[sim.segment_offsets[li] : sim.segment_offsets[li + 1]])
-    radius = max(cfg.robot.radius_m - lay.resolution_m, 0.0)
-    field = geodesic_distance_field(lay, state.robot_goal[e], radius)
+    lat, lx0, ly0, segs = cache.lattice(sim, li)
+    field = goal_distance_field(lay, state.robot_goal[e], cfg.robot.radius_m)
     return (
         state.robot_pos[e].astype(np.float64),
         state.robot_goal[e].astype(np.float64),
@@ -320,21 +327,18 @@ def search_inputs(
 def search(inputs: tuple) -> Plan:
     """The search on :func:`search_inputs` (compiled, without the GIL: threads may share it)."""
     n, acts, alive = _search(*inputs)
-    if n > 0:
-        status = "found"
-    elif n == -2:
-        status = "budget"
-    else:
-        status = "late" if alive == inputs[2].shape[0] - 1 else "trapped"
-    return Plan(status, acts, int(alive))
+    return Plan("found" if n > 0 else _STATUS[n], acts, int(alive))
 
 
 def plan_episode(sim: Simulator, state: WorldState, e: int, rng: np.random.Generator, **kw) -> Plan:
     """Search env ``e``'s episode (from its current step) with the crowd's future known.
 
-    ``kw``: ``cache`` (the obstacle lattices; its ``lattice_m`` sets their spacing),
-    ``dedup_m``, ``sample_m`` (:data:`DEDUP_M`, :data:`SAMPLE_M`) and ``max_states``."""
-    return search(search_inputs(sim, state, e, rng, **kw))
+    ``rng``: env ``e``'s generator (copied, not drawn from); ``kw``: ``cache`` (the obstacle
+    lattices; its ``lattice_m`` sets their spacing), ``dedup_m``, ``sample_m``
+    (:data:`DEDUP_M`, :data:`SAMPLE_M`) and ``max_states``."""
+    gens = [rng if i == e else _IDLE for i in range(state.n_env)]
+    peds, active = pedestrian_futures(sim, state, gens, sim.cfg.max_steps - int(state.t[e]))
+    return search(search_inputs(sim, state, e, peds[e], active[e], **kw))
 
 
 class ClairvoyantExpert:
@@ -357,9 +361,16 @@ class ClairvoyantExpert:
 
     def begin(self, sim: Simulator, state: WorldState, rngs: Sequence[np.random.Generator]):
         """Plan the episodes of envs ``0 .. len(rngs) - 1`` from their current step."""
-        # the crowd's futures step the shared simulator: one after the other; the searches
-        # are compiled without the GIL and may run in threads
-        inputs = [search_inputs(sim, state, e, g, cache=self._cache) for e, g in enumerate(rngs)]
+        # the crowd's futures step the shared simulator, once for every env; the searches are
+        # compiled without the GIL and may run in threads
+        k = len(rngs)
+        gens = list(rngs) + [_IDLE] * (state.n_env - k)
+        steps = sim.cfg.max_steps - state.t[:k]
+        peds, active = pedestrian_futures(sim, state, gens, int(steps.max()))
+        inputs = [
+            search_inputs(sim, state, e, peds[e, : steps[e] + 1], active[e], cache=self._cache)
+            for e in range(k)
+        ]
         if self.threads > 1:
             from concurrent.futures import ThreadPoolExecutor
 

@@ -21,6 +21,7 @@ from heronav.layouts.routing import (
     geodesic_distance_field,
     geodesic_path,
     geodesic_paths,
+    goal_distance_field,
     path_length,
 )
 from heronav.layouts.sampling import sample_free_points, sample_start_goal
@@ -45,6 +46,7 @@ __all__ = [
     "geodesic_distance_field",
     "geodesic_path",
     "geodesic_paths",
+    "goal_distance_field",
     "layout_names",
     "load_layout",
     "load_procthor",

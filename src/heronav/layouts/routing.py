@@ -542,6 +542,15 @@ def geodesic_distance_field(
         _clear(ws.cum, ws.back, ws.touched, n, ws.settled)
 
 
+def goal_distance_field(layout: Layout, goal_xy: np.ndarray, body_radius_m: float) -> np.ndarray:
+    """:func:`geodesic_distance_field` from a goal for a body of ``body_radius_m``, on the grid
+    inflated by that radius less one cell, so that every pose the body can stand on (clearance
+    at least its radius) has a value (the HERO lookahead's geodesic goal distance and the
+    clairvoyant search's pruning)."""
+    radius = max(body_radius_m - layout.resolution_m, 0.0)
+    return geodesic_distance_field(layout, goal_xy, radius)
+
+
 @njit(cache=True)
 def _smooth(blocked, cells, step_cells):
     """Greedy line-of-sight string pulling over a cell path; returns kept indices."""

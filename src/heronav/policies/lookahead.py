@@ -22,7 +22,7 @@ from torch import nn
 
 from heronav.envs.observations import Observer
 from heronav.geometry import world_to_cell
-from heronav.layouts import NUM_CATEGORIES, geodesic_distance_field
+from heronav.layouts import NUM_CATEGORIES, goal_distance_field
 from heronav.policies.hero_features import make_candidates, predict_futures
 from heronav.policies.hero_net import Candidates, HeroNetConfig, HeroValueNet
 from heronav.policies.unet import MapPredictor
@@ -216,8 +216,7 @@ class HeroPolicy:
             lay = sim.layout(li)
             key = (lay.name, state.robot_goal[e].tobytes())
             if self._goal_fields.get(e, (None,))[0] != key:
-                radius = max(self.env_cfg.robot.radius_m - lay.resolution_m, 0.0)
-                field = geodesic_distance_field(lay, state.robot_goal[e], radius)
+                field = goal_distance_field(lay, state.robot_goal[e], self.env_cfg.robot.radius_m)
                 self._goal_fields[e] = (key, field)
             field = self._goal_fields[e][1]
             rc = world_to_cell(pos[e], lay.origin_m, lay.resolution_m)
