@@ -137,24 +137,50 @@ def test_rollout_equals_the_recorded_reference(name):
         assert np.array_equal(got[k], want[k]), k
 
 
+def _two_layouts() -> EnvConfig:
+    """Two layouts of different grid sizes (a ProcTHOR house and an R2V flat), no crowd."""
+    names = ("procthor/house_100", "r2v/09a30b61b563f93faf6a6466ffab")
+    return EnvConfig().replace(scenario={"n_humans": 0, "layouts": names})
+
+
 def test_compiled_local_maps_equal_the_layouts_local_map():
     from heronav.envs import HeroNavVectorEnv as Venv
     from heronav.envs.observations import local_maps
     from heronav.layouts import WALL, local_map
 
-    venv = Venv(4, EnvConfig().replace(scenario={"n_humans": 0}))
+    venv = Venv(4, _two_layouts())
     venv.reset(seed=0)
-    bits, grid = venv.observer._grids(venv.state.layout)
-    lay = venv.sim.layout(0)
+    obs = venv.observer
     rng = np.random.default_rng(1)
-    out = np.empty((8, 16, 64, 64), dtype=np.uint8)
-    env_layout = np.array([0] * 7 + [-1])
-    for _ in range(20):  # inside, across the border and far outside the grid
-        pos = rng.uniform(-6.0, 13.0, (8, 2))
-        local_maps(bits, grid, pos, env_layout, np.uint16(1 << WALL), out)
-        for e in range(7):
-            assert np.array_equal(out[e], local_map(lay, pos[e], size_m=6.4, out_cells=64))
-        assert out[7, 0].all() and not out[7, 1:].any()
+    for window_m, cells in ((6.4, 64), (6.4, 32), (3.2, 64), (7.2, 72)):  # k = 2, 4, 1, 2
+        out = np.empty((8, 16, cells, cells), dtype=np.uint8)
+        for li in (0, 1):
+            lay = venv.sim.layout(li)
+            env_layout = np.array([li] * 7 + [-1])
+            blocks, grid = obs._grids(env_layout, obs._window_cells(window_m, cells))
+            for _ in range(10):  # inside, across the border and far outside the grid
+                pos = rng.uniform(-6.0, 13.0, (8, 2))
+                local_maps(blocks, grid, pos, env_layout, np.uint16(1 << WALL), out)
+                for e in range(7):
+                    want = local_map(lay, pos[e], size_m=window_m, out_cells=cells)
+                    assert np.array_equal(out[e], want), (lay.name, window_m, cells, pos[e])
+                assert out[7, 0].all() and not out[7, 1:].any()
+
+
+def test_window_maps_mixes_layouts_and_rejects_a_window_off_the_grid():
+    from heronav.envs import HeroNavVectorEnv as Venv
+    from heronav.layouts import local_map
+
+    venv = Venv(6, _two_layouts())
+    venv.reset(seed=3)
+    assert len(set(venv.state.layout.tolist())) == 2
+    st = venv.state
+    got = venv.observer.window_maps(st, 6.4, 64)
+    for e in range(6):
+        lay = venv.sim.layout(st.layout[e])
+        assert np.array_equal(got[e], local_map(lay, st.robot_pos[e], size_m=6.4, out_cells=64))
+    with pytest.raises(ValueError, match="window_m: 6.43 m is not a multiple of 64 cells"):
+        venv.observer.window_maps(st, 6.43, 64)
 
 
 if __name__ == "__main__" and "--record" in sys.argv:

@@ -110,18 +110,18 @@ def observe_kernel(
 
 
 @njit(cache=True)
-def local_maps(bits, grid, robot_pos, env_layout, wall_bit, out):
+def local_maps(blocks, grid, robot_pos, env_layout, wall_bit, out):
     """World-aligned local maps of every env into ``out`` ``(E, C, M, M)`` uint8.
 
     As :func:`heronav.layouts.local_map`: the ``N x N`` fine cells whose centres lie in the
-    window (outside the grid: wall), OR-pooled over ``N / M`` blocks, bit ``c`` to channel
-    ``c``. ``bits``: the pool's ``1 << category`` grids, flattened and concatenated; ``grid``
-    ``(L, 7)`` float rows ``(offset, H, W, origin x, origin y, resolution, N)``; env layout -1:
-    open floor (channel 0).
+    window (outside the grid: wall), OR-pooled over ``k = N / M`` blocks, bit ``c`` to channel
+    ``c``. ``blocks``: the pool's block grids (:func:`block_bits`), flattened and concatenated,
+    so that a pooled cell is one read; ``grid`` ``(L, 8)`` float rows ``(offset, H, W, origin x,
+    origin y, resolution, N, k)`` with ``H x W`` the layout's grid and ``k`` the block side of
+    its block grid; env layout -1: open floor (channel 0).
     """
     n_env, n_ch, m = out.shape[0], out.shape[1], out.shape[2]
-    pooled = np.empty((m, m), dtype=np.uint16)
-    row = np.empty(max(int(grid[:, 6].max()), 0) if grid.shape[0] else 0, dtype=np.uint16)
+    pooled = np.empty(m * m, dtype=np.uint16)
     for e in range(n_env):
         li = env_layout[e]
         if li < 0:
@@ -129,32 +129,51 @@ def local_maps(bits, grid, robot_pos, env_layout, wall_bit, out):
             out[e, 0] = 1
             continue
         off, h, w = int(grid[li, 0]), int(grid[li, 1]), int(grid[li, 2])
-        res, n = grid[li, 5], int(grid[li, 6])
-        k = n // m
+        res, n, k = grid[li, 5], int(grid[li, 6]), int(grid[li, 7])
+        if n != k * m:
+            raise ValueError("local_maps: the block grid's k is not the window's N / M")
         c0 = int(math.floor((robot_pos[e, 0] - grid[li, 3]) / res - n / 2 + 0.5))
         r0 = int(math.floor((robot_pos[e, 1] - grid[li, 4]) / res - n / 2 + 0.5))
-        # The window's fine cells inside the grid: rows [ra, rb), columns [ca, cb).
-        ra, rb = max(r0, 0) - r0, min(r0 + n, h) - r0
-        ca, cb = min(max(c0, 0) - c0, n), max(min(c0 + n, w) - c0, 0)
-        pooled[:] = 0
+        # Block (rr, cc) starts at fine cell (r0 + k rr, c0 + k cc); a start s in [1 - k, H)
+        # is row s + k - 1 of the block grid, any other block lies wholly outside: wall.
+        wq = w + k - 1
+        lo = min(max(-((c0 + k - 1) // k), 0), m)  # first cc with c0 + k cc >= 1 - k
+        hi = max(min((w - 1 - c0) // k + 1, m), lo)  # past the last cc with c0 + k cc < W
         for rr in range(m):
-            prow = pooled[rr]
-            for i in range(rr * k, rr * k + k):
-                if i < ra or i >= rb or ca >= cb:
-                    for cc in range(m):
-                        prow[cc] |= wall_bit
-                    continue
-                row[:ca] = wall_bit
-                row[ca:cb] = bits[off + (r0 + i) * w + c0 + ca : off + (r0 + i) * w + c0 + cb]
-                row[cb:] = wall_bit
-                for j in range(k):  # column phase j of every block: strided, vectorises
-                    prow |= row[j:n:k]
+            s = r0 + k * rr
+            q = rr * m
+            if s < 1 - k or s >= h:
+                for cc in range(m):
+                    pooled[q + cc] = wall_bit
+                continue
+            b = off + (s + k - 1) * wq + c0 + k - 1
+            for cc in range(lo):
+                pooled[q + cc] = wall_bit
+            for cc in range(lo, hi):
+                pooled[q + cc] = blocks[b + k * cc]
+            for cc in range(hi, m):
+                pooled[q + cc] = wall_bit
+        oe = out[e]
         for ch in range(n_ch):
-            oc = out[e, ch]
+            oc = oe[ch]
             sh = np.uint16(ch)
             for rr in range(m):
+                q = rr * m
                 for cc in range(m):
-                    oc[rr, cc] = np.uint8((pooled[rr, cc] >> sh) & np.uint16(1))
+                    oc[rr, cc] = np.uint8((pooled[q + cc] >> sh) & np.uint16(1))
+
+
+def block_bits(bits: np.ndarray, k: int, wall_bit: int) -> np.ndarray:
+    """``(H + k - 1, W + k - 1)`` uint16: row ``s + k - 1``, column ``t + k - 1`` is the OR of
+    the ``k x k`` fine cells from ``(s, t)``, cells outside the ``H x W`` grid ``bits`` counted
+    as wall (``s, t >= 1 - k``); :func:`local_maps` reads one per pooled cell."""
+    h, w = bits.shape
+    pad = np.pad(bits, k - 1, constant_values=np.uint16(wall_bit))
+    out = np.zeros((h + k - 1, w + k - 1), dtype=np.uint16)
+    for i in range(k):
+        for j in range(k):
+            out |= pad[i : i + h + k - 1, j : j + w + k - 1]
+    return out
 
 
 def layout_bits(layout: Layout) -> np.ndarray:
@@ -188,8 +207,8 @@ class Observer:
         )
         self._no_vel = np.zeros((0, 0, 2), dtype=np.float32)
         self.n_visible = np.zeros(sim.n_env, dtype=np.int64)
-        self._bits = np.zeros(0, dtype=np.uint16)
-        self._grid = np.zeros((0, 7))
+        self._blocks: dict[int, tuple[np.ndarray, dict[int, tuple]]] = {}
+        self._rows: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
     def reset_env(self, state: WorldState, e: int) -> None:
         """Episode start of env ``e`` (the cumulative map forgets)."""
@@ -206,47 +225,59 @@ class Observer:
         d = np.abs(state.ped_pos - state.robot_pos[:, None, :])
         return state.ped_active & (d[..., 0] <= half) & (d[..., 1] <= half)
 
-    def _grids(self, env_layout: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The packed bit grids, covering every layout of ``env_layout`` (packed on first use)."""
+    def _grids(self, env_layout: np.ndarray, n_of) -> tuple[np.ndarray, np.ndarray]:
+        """The packed block grids (:func:`block_bits`) of every layout of ``env_layout`` for the
+        window ``n_of(layout)`` fine cells wide pooled to ``n / k`` cells, and their ``(L, 8)``
+        rows for :func:`local_maps` (built on first use, per block side ``k``)."""
         n_pool = len(self.sim.layout_names)
-        if self._grid.shape[0] < n_pool:
-            self._grid = np.vstack([self._grid, np.full((n_pool - self._grid.shape[0], 7), -1.0)])
-        new = [int(li) for li in np.unique(env_layout) if li >= 0 and self._grid[li, 0] < 0]
-        if new:
-            ob = self.cfg.observation
-            parts, off = [self._bits], self._bits.size
-            for li in new:
-                lay = self.sim.layout(li)
-                n = int(round(ob.window_m / lay.resolution_m))
-                if (n // ob.map_cells) * ob.map_cells != n:
-                    raise ValueError(
-                        f"size_m / resolution = {n} cells is not a multiple of "
-                        f"out_cells = {ob.map_cells}"
-                    )
-                b = layout_bits(lay)
-                self._grid[li] = (off, *b.shape, *lay.origin_m, lay.resolution_m, n)
-                parts.append(b.reshape(-1))
-                off += b.size
-            self._bits = np.concatenate(parts)
-        return self._bits, self._grid
+        rows = np.full((n_pool, 8), -1.0)
+        for li in np.unique(env_layout):
+            li = int(li)
+            if li < 0:
+                continue
+            lay = self.sim.layout(li)
+            n, k = n_of(lay)
+            blocks, table = self._blocks.setdefault(k, (np.zeros(0, np.uint16), {}))
+            if li not in table:
+                b = block_bits(layout_bits(lay), k, 1 << WALL)
+                table[li] = (blocks.size, *lay.semantic.shape, *lay.origin_m, lay.resolution_m)
+                blocks = np.concatenate([blocks, b.reshape(-1)])
+                self._blocks[k] = (blocks, table)
+            rows[li] = (*table[li], n, k)
+        ks = {int(rows[li, 7]) for li in np.unique(env_layout) if li >= 0}
+        if len(ks) > 1:
+            raise ValueError(f"layouts of one batch pool the window by different factors {ks}")
+        blocks = self._blocks[ks.pop()][0] if ks else np.zeros(1, np.uint16)
+        return blocks, rows
+
+    def _window_cells(self, window_m: float, cells: int):
+        """``layout -> (N, k)``: the window's fine cells and block side in that layout's grid;
+        ``window_m / resolution`` must be ``k * cells`` cells."""
+
+        def n_of(lay: Layout) -> tuple[int, int]:
+            n = int(round(window_m / lay.resolution_m))
+            if n % cells or abs(n * lay.resolution_m - window_m) > 1e-9:
+                raise ValueError(
+                    f"window_m: {window_m} m is not a multiple of {cells} cells of the "
+                    f"{lay.resolution_m} m grid of {lay.name}"
+                )
+            return n, n // cells
+
+        return n_of
 
     def window_maps(self, state: WorldState, window_m: float, cells: int) -> np.ndarray:
         """``(E, C, cells, cells)`` uint8 local maps over a ``window_m`` square (the local map's
         computation with another window; e.g. the lookahead's window that covers every pose one
         action can reach). ``window_m / resolution`` must be a multiple of ``cells``."""
-        bits, grid = self._grids(state.layout)
-        grid = grid.copy()
-        for li in np.unique(state.layout):
-            if li >= 0:
-                n = int(round(window_m / grid[li, 5]))
-                if n % cells or abs(n * grid[li, 5] - window_m) > 1e-9:
-                    raise ValueError(
-                        f"window_m: {window_m} m is not a multiple of {cells} cells of the "
-                        f"{grid[li, 5]} m grid"
-                    )
-                grid[li, 6] = n
+        key = (float(window_m), int(cells), state.layout.tobytes())
+        hit = self._rows.get(key)
+        if hit is None:
+            if len(self._rows) > 64:  # the batch's layouts change with every reset
+                self._rows.clear()
+            hit = self._rows[key] = self._grids(state.layout, self._window_cells(window_m, cells))
+        blocks, grid = hit
         out = np.empty((state.n_env, NUM_CATEGORIES, cells, cells), dtype=np.uint8)
-        local_maps(bits, grid, state.robot_pos, state.layout, np.uint16(1 << WALL), out)
+        local_maps(blocks, grid, state.robot_pos, state.layout, np.uint16(1 << WALL), out)
         return out
 
     def observe(self, state: WorldState) -> dict[str, np.ndarray]:
@@ -279,10 +310,7 @@ class Observer:
         if ob.velocities:
             out["humans_velocity"] = vel
         if ob.local_map:
-            maps = np.empty((ne, NUM_CATEGORIES, ob.map_cells, ob.map_cells), dtype=np.uint8)
-            bits, grid = self._grids(state.layout)
-            local_maps(bits, grid, state.robot_pos, state.layout, np.uint16(1 << WALL), maps)
-            out["local_map"] = maps
+            out["local_map"] = self.window_maps(state, ob.window_m, ob.map_cells)
         if ob.cumulative_map:
             cum = np.zeros((ne, NUM_CATEGORIES + 2, 64, 64), dtype=np.uint8)
             for e in range(ne):
