@@ -181,3 +181,31 @@ def test_batched_paths_equal_single_queries(name):
             assert isinstance(out, UnreachableError) and str(out) == str(e)
             continue
         np.testing.assert_array_equal(out, ref)
+
+
+@pytest.mark.parametrize("name", [LAYOUTS[0], LAYOUTS[1], LAYOUTS[4]])
+def test_routes_across_a_free_box_skip_the_search_and_equal_it(name):
+    """Start and goal a short way apart: many span a box of free cells, where ``_paths`` writes
+    ``[start, goal]`` without searching; every route still equals the searched one."""
+    lay = load_layout(name)
+    rng = np.random.default_rng(11)
+    radius_m = routing.BODY_RADIUS_M
+    starts = sample_free_points(lay, rng, 300, radius_m)
+    goals = starts + rng.uniform(-1.5, 1.5, starts.shape)
+    grid = routing._grid(lay, radius_m)
+    n_box = 0
+    for s, g, out in zip(starts, goals, routing.geodesic_paths(lay, starts, goals), strict=True):
+        try:
+            ref = routing._geodesic_path_reference(lay, s, g)
+        except UnreachableError as e:
+            assert isinstance(out, UnreachableError) and str(out) == str(e)
+            continue
+        np.testing.assert_array_equal(out, ref)
+        a, b = routing.snap_to_free(lay, s), routing.snap_to_free(lay, g)
+        box = grid.blocked[
+            min(a[0], b[0]) : max(a[0], b[0]) + 1, min(a[1], b[1]) : max(a[1], b[1]) + 1
+        ]
+        if not box.any():
+            n_box += 1
+            assert len(ref) == 2
+    assert n_box >= 30

@@ -366,6 +366,9 @@ class _Grid:
         Flat neighbour offsets in ``_OFFSETS`` order.
     blocked : (H, W) bool
         Blocked cells (line of sight).
+    blocked_sum : (H + 1, W + 1) int64
+        Its summed-area table: ``blocked_sum[r, c]`` counts the blocked cells above and left of
+        ``(r, c)`` (:func:`_box_is_free`).
     free, labels : (H, W) bool, (H, W) int32
         :func:`traversable` and :func:`components` of the layout at the radius.
     frame : (4,) float64
@@ -382,12 +385,14 @@ class _Grid:
         self.closed = pad.ravel()
         self.off = _OFFSETS[:, 0] * self.wp + _OFFSETS[:, 1]
         self.blocked = np.ascontiguousarray(~free)
+        self.blocked_sum = np.zeros((self.h + 1, self.w + 1), dtype=np.int64)
+        self.blocked_sum[1:, 1:] = self.blocked.cumsum(axis=0).cumsum(axis=1)
         self.free = free
         self.labels = components(layout, radius_m)
         res = float(layout.resolution_m)
         reach = int(np.ceil(SNAP_RADIUS_M / layout.resolution_m))
         self.frame = np.array([layout.origin_m[0], layout.origin_m[1], res, reach], np.float64)
-        for a in (self.closed, self.off, self.blocked, self.frame):
+        for a in (self.closed, self.off, self.blocked, self.blocked_sum, self.frame):
             a.setflags(write=False)
 
     def flat(self, rc: np.ndarray) -> int:
@@ -584,6 +589,15 @@ def _smooth(blocked, cells, step_cells):
     return keep[:n_keep]
 
 
+@njit(cache=True, inline="always")
+def _box_is_free(blocked_sum, r0, c0, r1, c1):
+    """Whether no cell of the box spanned by cells ``(r0, c0)`` and ``(r1, c1)`` is blocked."""
+    ra, rb = min(r0, r1), max(r0, r1) + 1
+    ca, cb = min(c0, c1), max(c0, c1) + 1
+    n = blocked_sum[rb, cb] - blocked_sum[ra, cb] - blocked_sum[rb, ca] + blocked_sum[ra, ca]
+    return n == 0
+
+
 _OK, _START_FAR, _GOAL_FAR, _APART, _UNREACHED = 0, 1, 2, 3, 4
 """Status codes of :func:`_paths` (errors in the order :func:`geodesic_path` raises them)."""
 
@@ -596,6 +610,7 @@ def _paths(
     off,
     length,
     blocked,
+    blocked_sum,
     frame,
     starts,
     goals,
@@ -619,6 +634,13 @@ def _paths(
     (``origin + ((col, row) + 0.5) * resolution`` as ``cell_centres``) with the start and goal
     themselves at the ends (a single kept cell gives ``[start, goal]``). The workspace arrays
     are those of :meth:`_Grid.search`.
+
+    Where the box spanned by the two cells is free (``blocked_sum``, :func:`_box_is_free`) the
+    route is ``[start, goal]`` without a search, and is exactly what the search gives: every
+    least-cost path on the 8-connected grid is monotone in rows and columns (a step against
+    the direction adds at least ``2 (sqrt 2 - 1)`` to the cost), so it stays in the box, and
+    every sight line between two cells of the free box samples only cells of the box
+    (:func:`segment_is_clear_rc`), so the string pulling keeps only the first and last cell.
 
     Returns
     -------
@@ -647,6 +669,18 @@ def _paths(
             continue
         if labels[sr, sc] != labels[gr, gc]:
             status[q] = _APART
+            continue
+        if _box_is_free(blocked_sum, sr, sc, gr, gc):
+            if n_buf + 2 > buf.shape[0]:
+                grown = np.empty((2 * (n_buf + 2), 2))
+                grown[:n_buf] = buf[:n_buf]
+                buf = grown
+            buf[n_buf, 0] = starts[q, 0]
+            buf[n_buf, 1] = starts[q, 1]
+            buf[n_buf + 1, 0] = goals[q, 0]
+            buf[n_buf + 1, 1] = goals[q, 1]
+            counts[q] = 2
+            n_buf += 2
             continue
         end = (gr + 1) * wp + gc + 1
         n = _dijkstra(
@@ -724,6 +758,7 @@ def geodesic_paths(
         grid.off,
         _LENGTHS,
         grid.blocked,
+        grid.blocked_sum,
         grid.frame,
         starts,
         goals,
