@@ -1,8 +1,11 @@
 """Env steps per second of HERO-Sim, observations included (issue #4).
 
 Single env and the batched vector env (E = 16, 64) at 5, 10 and 20 pedestrians, crowd-only
-(circle crossing) and in a furnished layout (``procthor/house_100``, local map on). Random
-discrete actions; finished episodes reset as in training. Time is the CPU time of this thread
+(circle crossing) and in a furnished layout (``procthor/house_100`` by default, ``--layout``
+for another; local map on). Random discrete actions; finished episodes reset as in training.
+In the layout every episode has exactly the row's crowd: the density cap of ``crowd+env``
+(``scenario.humans_per_m2``, which would hold ``house_100``'s 20 m² of free floor to 4
+pedestrians) is off here. Time is the CPU time of this thread
 (``time.thread_time``: the machine is shared), the median of ``--reps`` runs.
 
 Two figures per cell: steps/s with the resets included, and in brackets steps/s of the steps
@@ -21,9 +24,10 @@ Reference: CrowdNav's env (``crowd_sim.py``, Python-RVO2 humans) manages about 2
 constant.
 
 Run: ``python benchmarks/env_throughput.py [--seconds 1] [--reps 3] [--humans 5 10 20]
-[--settings crowd crowd+env] [--compare-skimage]`` (one core: ``taskset -c 0``). To compare
-commits on a shared machine, run each commit's copy of this script with its ``src`` first on
-``PYTHONPATH``, alternately and more than once (``docs/env.md``, "Layout resets, second pass").
+[--settings crowd crowd+env] [--layout procthor/house_100] [--compare-skimage]`` (one core:
+``taskset -c 0``). To compare commits on a shared machine, run each commit's copy of this
+script with its ``src`` first on ``PYTHONPATH``, alternately and more than once
+(``docs/env.md``, "Layout resets, second pass").
 """
 
 from __future__ import annotations
@@ -42,10 +46,17 @@ CROWDNAV_10 = 2100.0
 """CrowdNav's env steps/s at 10 humans, one core (notes/orca.md 7.2; not runnable here)."""
 
 
-def _cfg(kind: str, n: int) -> EnvConfig:
+def _cfg(kind: str, n: int, layout: str) -> EnvConfig:
     if kind == "crowd":
         return crowd_preset(n)
-    return EnvConfig().replace(scenario={"n_humans": n, "max_humans": max(n, 20)})
+    return EnvConfig().replace(
+        scenario={
+            "n_humans": n,
+            "max_humans": max(n, 20),
+            "humans_per_m2": 0.0,  # exactly n pedestrians (no density cap)
+            "layouts": (layout,),
+        }
+    )
 
 
 class _ResetClock:
@@ -83,7 +94,8 @@ def single(cfg: EnvConfig, seconds: float) -> tuple[float, float, float]:
         if t or tr:
             reset()
     dt = time.thread_time() - t0
-    return steps / dt, steps / max(dt - reset.total, 1e-9), reset.ms
+    crowd = int(env.state.ped_active.sum())
+    return steps / dt, steps / max(dt - reset.total, 1e-9), reset.ms, crowd
 
 
 def batched(cfg: EnvConfig, n_env: int, seconds: float) -> tuple[float, float, float]:
@@ -99,12 +111,14 @@ def batched(cfg: EnvConfig, n_env: int, seconds: float) -> tuple[float, float, f
         venv.step(rng.integers(0, 126, n_env))
         calls += 1
     dt = time.thread_time() - t0
-    return calls * n_env / dt, calls * n_env / max(dt - reset.total, 1e-9), reset.ms
+    crowd = float(venv.state.ped_active.sum(axis=1).mean())
+    return calls * n_env / dt, calls * n_env / max(dt - reset.total, 1e-9), reset.ms, crowd
 
 
 def _median(reps: int, fn, *args) -> tuple[float, ...]:
+    """Medians of steps/s, steps/s without resets and ms per reset; the smallest final crowd."""
     runs = [fn(*args) for _ in range(reps)]
-    return tuple(statistics.median(r[k] for r in runs) for k in range(3))
+    return (*(statistics.median(r[k] for r in runs) for k in range(3)), min(r[3] for r in runs))
 
 
 def _cells(cfg: EnvConfig, reps: int, seconds: float) -> list[tuple[float, ...]]:
@@ -116,10 +130,13 @@ def _cells(cfg: EnvConfig, reps: int, seconds: float) -> list[tuple[float, ...]]
 
 
 def _print(label: str, n: int, cells: list[tuple[float, ...]]) -> None:
-    row = " ".join(f"{a:8.0f} ({b:7.0f})" for a, b, _ in cells)
+    row = " ".join(f"{a:8.0f} ({b:7.0f})" for a, b, _, _ in cells)
     print(f"{label:10} {n:6d} {row}")
-    ms = " ".join(f"{c:15.2f} ms" for _, _, c in cells)
+    ms = " ".join(f"{c:15.2f} ms" for _, _, c, _ in cells)
     print(f"{'':10} {'':6} {ms}  per reset", flush=True)
+    if any(m < n for *_, m in cells):  # a layout too small for the crowd holds fewer
+        crowd = " ".join(f"{m:18.1f}" for *_, m in cells)
+        print(f"{'':10} {'':6} {crowd}  pedestrians at the end (fewer than {n})", flush=True)
 
 
 def main() -> None:
@@ -131,16 +148,21 @@ def main() -> None:
         "--settings", nargs="+", choices=("crowd", "crowd+env"), default=["crowd", "crowd+env"]
     )
     ap.add_argument(
+        "--layout", default="procthor/house_100", help="crowd+env: the furnished layout"
+    )
+    ap.add_argument(
         "--compare-skimage",
         action="store_true",
         help="crowd+env: also run with scikit-image's MCP search (before) and print ratios",
     )
     args = ap.parse_args()
     print(f"env steps/s (thread CPU time, median of {args.reps}); in brackets: resets excluded")
+    if "crowd+env" in args.settings:
+        print(f"crowd+env: {args.layout}, exactly the row's crowd (no density cap)")
     print(f"{'setting':10} {'humans':>6} {'single':>18} {'E=16':>18} {'E=64':>18}")
     for kind in args.settings:
         for n in args.humans:
-            cfg = _cfg(kind, n)
+            cfg = _cfg(kind, n, args.layout)
             before = None
             try:
                 if kind == "crowd+env" and args.compare_skimage:
@@ -155,11 +177,11 @@ def main() -> None:
             if before is not None:
                 ratio = " ".join(
                     f"{a / a0:7.2f}x ({b / b0:6.2f}x)"
-                    for (a, b, _), (a0, b0, _) in zip(cells, before, strict=True)
+                    for (a, b, *_), (a0, b0, *_) in zip(cells, before, strict=True)
                 )
                 print(f"{'':10} {'':6} {ratio}  compiled / skimage")
             if n == 10 and kind == "crowd":
-                ratio = " ".join(f"{a / CROWDNAV_10:17.1f}x" for a, _, _ in cells)
+                ratio = " ".join(f"{a / CROWDNAV_10:17.1f}x" for a, *_ in cells)
                 print(f"{'':10} {'':6} {ratio}  vs CrowdNav's {CROWDNAV_10:,.0f} steps/s")
 
 
