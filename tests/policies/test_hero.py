@@ -420,3 +420,39 @@ def test_geodesic_goal_distance_in_the_robot_node():
     assert np.allclose(d[:, 0], node, atol=1e-4)
     # Open space: the straight line.
     assert geo.goal_distances(Simulator(CROWD, 1), st, st.robot_pos[:, None]) is None
+
+
+def test_true_futures_are_the_positions_the_env_reaches():
+    """The ``true_futures`` diagnostic: each visible pedestrian's futures are where the env puts
+    it over the next steps, whatever the robot does; without ``bind_env`` it refuses."""
+    from heronav.envs import HeroNavVectorEnv
+
+    cfg = LAYOUT.replace(action="continuous")
+    model = HeroModel(HeroConfig(), cfg)
+    pol = HeroPolicy(model, cfg, true_futures=True)
+    venv = HeroNavVectorEnv(8, cfg)
+    pol.bind_env(venv)  # before the first reset, as the evaluation runner does
+    venv.reset(seed=5)
+    with pytest.raises(ValueError, match="bind_env"):
+        HeroPolicy(model, cfg, true_futures=True).observe(venv.sim, venv.state)
+    o = pol.observe(venv.sim, venv.state)
+    mask = o.current.mask.numpy()
+    order = np.argsort(~venv.observer.visible(venv.state), axis=1, kind="stable")
+    steps = o.futures.shape[2] - 1
+    reached = []
+    ended = np.zeros(8, dtype=bool)
+    rng = np.random.default_rng(0)
+    for _ in range(steps):  # the robot moves at random
+        _, _, term, trunc, _ = venv.step(rng.uniform(-0.5, 0.5, (8, 2)).astype(np.float32))
+        reached.append(venv.state.ped_pos.copy())
+        ended |= term | trunc
+    want = np.stack(reached, axis=2)  # (E, N, steps, 2)
+    n_checked = 0
+    for e in np.flatnonzero(~ended):
+        for s in range(mask.shape[1]):
+            if mask[e, s]:
+                i = order[e, s]
+                got = o.futures[e, s, 1:].numpy()
+                np.testing.assert_allclose(got, want[e, i].astype(np.float32), atol=1e-6)
+                n_checked += 1
+    assert n_checked >= 3

@@ -29,7 +29,6 @@ Checks per candidate step ``p0 -> p1`` (straight motion over ``dt``, as the env 
 
 from __future__ import annotations
 
-import copy
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -40,7 +39,14 @@ from numba import njit
 
 from heronav.envs import HeroNavVectorEnv
 from heronav.layouts import goal_distance_field
-from heronav.sim import OUTCOMES, EnvConfig, Simulator, WorldState, action_table
+from heronav.sim import (
+    OUTCOMES,
+    EnvConfig,
+    Simulator,
+    WorldState,
+    action_table,
+    pedestrian_futures,
+)
 from heronav.sim.collision import _point_segment_sq, _segment_segment
 
 LATTICE_M = 0.025
@@ -220,23 +226,6 @@ def _search(
                 return LATE, np.empty(0, dtype=np.int64), n_steps
             return TRAPPED, np.empty(0, dtype=np.int64), t
     return LATE, np.empty(0, dtype=np.int64), n_steps
-
-
-def pedestrian_futures(
-    sim: Simulator, state: WorldState, rngs: Sequence[np.random.Generator], steps: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """``(E, steps + 1, N, 2)`` positions of every env's pedestrians from now on and their
-    ``(E, N)`` active mask, from one rollout of copies of the state and of the envs' generators
-    (``rngs``, one per env) with the robot standing still: the pedestrians do not see the robot,
-    so its motion does not change theirs."""
-    st = copy.deepcopy(state)
-    gens = [copy.deepcopy(g) for g in rngs]
-    out = [st.ped_pos.copy()]
-    still = np.zeros((st.n_env, 2))
-    for _ in range(steps):
-        st, _ = sim.step(st, still, gens)
-        out.append(st.ped_pos.copy())
-    return np.stack(out, axis=1), st.ped_active.copy()
 
 
 @dataclass

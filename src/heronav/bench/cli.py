@@ -75,6 +75,12 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         f"orca, as CrowdNav's robot; {PLANNER_HORIZON_OBST_S:g} for planner)",
     )
     p.add_argument("--config", default=None, help="an EnvConfig YAML (overrides --scenario)")
+    p.add_argument(
+        "--true-futures",
+        action="store_true",
+        help="hero, diagnostic: the pedestrians' true next positions instead of the STGCN's "
+        "predictions (a reference; the robot cannot see them)",
+    )
 
 
 def register(subparsers: Any) -> None:
@@ -117,7 +123,12 @@ def _policy(args: argparse.Namespace, cfg: EnvConfig):
         # policy's lookahead keeps the reward it was trained with (the table's AR uses the
         # env's reward, the same for every method).
         cfg = cfg.replace(observation=trained_cfg.observation)
-        return HeroPolicy(model, cfg.replace(reward=trained_cfg.reward)), cfg
+        policy = HeroPolicy(
+            model, cfg.replace(reward=trained_cfg.reward), true_futures=args.true_futures
+        )
+        return policy, cfg
+    if args.true_futures:
+        raise SystemExit("--true-futures: only for --policy hero")
     from heronav.policies import make_policy
 
     kw = {} if args.time_horizon_obst is None else {"time_horizon_obst": args.time_horizon_obst}
@@ -163,6 +174,8 @@ def run_render(args: argparse.Namespace) -> int:
     """Record one test episode of the policy: the animation and a Fig. 1 style figure."""
     from heronav.bench.seeds import episode_seeds
 
+    if args.true_futures:
+        raise SystemExit("--true-futures: heronav eval only")
     pol, cfg = _policy(args, _config(args))
     seed = episode_seeds("test", 1, args.seed)[0]
     print(_render(pol, cfg, seed, args.out, args.fps, args.policy, episode=args.seed))

@@ -59,6 +59,9 @@ def evaluate(
     cfg = cfg.replace(action="continuous")
     n_env = max(1, min(int(n_env), len(seeds)))
     venv = HeroNavVectorEnv(n_env, cfg)
+    bind = getattr(policy, "bind_env", None)
+    if bind is not None:  # e.g. HeroPolicy(true_futures=True) reads the env's generators
+        bind(venv)
     n_layouts = len(venv.sim.layout_names)
     rows: list[dict[str, Any] | None] = [None] * len(seeds)
     episode_of = np.full(n_env, -1)

@@ -28,7 +28,15 @@ from heronav.policies.hero_net import Candidates, HeroNetConfig, HeroValueNet
 from heronav.policies.unet import MapPredictor
 from heronav.predict import Predictor
 from heronav.predict.train import atomic_save
-from heronav.sim import EnvConfig, Simulator, WorldState, action_table, reward, robot_motion
+from heronav.sim import (
+    EnvConfig,
+    Simulator,
+    WorldState,
+    action_table,
+    pedestrian_futures,
+    reward,
+    robot_motion,
+)
 from heronav.sim.collision import sweep_collisions
 from heronav.sim.config import ConfigBase, _f
 
@@ -126,9 +134,19 @@ class HeroPolicy:
     Call :meth:`act` (action indices) or :meth:`actions` (continuous env actions, the
     evaluation runner's protocol); the GRU state of each env restarts when its episode does
     (``state.t == 0``).
+
+    ``true_futures`` (a diagnostic, not a method: the robot cannot see the future) replaces
+    the STGCN's predictions by the positions the visible pedestrians will take, read from a
+    rollout of copies of the state and of the env's generators (:func:`heronav.sim.
+    pedestrian_futures`; the pedestrians do not see the robot). It needs the env's generators:
+    the evaluation runner hands them over through :meth:`bind_env`.
     """
 
     name = "hero"
+
+    def bind_env(self, venv: Any) -> None:
+        """Read the vector env's generators (``np_random_list``) for ``true_futures``."""
+        self._venv = venv
 
     def __init__(
         self,
@@ -136,8 +154,13 @@ class HeroPolicy:
         env_cfg: EnvConfig,
         *,
         predictor: Predictor | None = None,
+        true_futures: bool = False,
     ) -> None:
         self.model = model.eval()
+        self.true_futures = bool(true_futures)
+        if self.true_futures and env_cfg.observation.relative:
+            raise ValueError("true_futures: needs world-frame observations (observation.relative)")
+        self._venv: Any = None
         self.cfg = model.cfg
         self.env_cfg = env_cfg
         self.predictor = predictor or Predictor.load(self.cfg.predictor)
@@ -170,10 +193,13 @@ class HeroPolicy:
         for e in np.flatnonzero(state.t == 0):
             ob.reset_env(state, int(e))
         obs = ob.observe(state)
-        _visible_first(obs)
+        order = _visible_first(obs)
         k = self.cfg.net.horizon
         mask = torch.from_numpy(obs["humans_mask"].astype(bool))
-        fut = predict_futures(self.predictor, obs["humans"], obs["humans_mask"], k + 1)
+        if self.true_futures:
+            fut = self._true_futures(sim, state, order, k + 1)
+        else:
+            fut = predict_futures(self.predictor, obs["humans"], obs["humans_mask"], k + 1)
         now = torch.from_numpy(obs["humans"][:, :, -1]).unsqueeze(2)
         futures = torch.cat((now, fut), dim=2)
         window, net_maps = self._maps(sim, state, obs)
@@ -193,6 +219,18 @@ class HeroPolicy:
             **self._radii(),
         )
         return Observed(cur, futures, window, net_maps)
+
+    def _true_futures(
+        self, sim: Simulator, state: WorldState, order: np.ndarray, steps: int
+    ) -> torch.Tensor:
+        """``[E, n, steps, 2]`` positions the pedestrians of ``order`` (the observation's slots)
+        will take in the next ``steps`` steps (``true_futures``)."""
+        rngs = None if self._venv is None else self._venv.np_random_list
+        if rngs is None or len(rngs) != state.n_env:
+            raise ValueError("true_futures: bind_env(venv) first (the env's generators)")
+        pos, _ = pedestrian_futures(sim, state, rngs, steps)
+        fut = np.take_along_axis(pos[:, 1:].transpose(0, 2, 1, 3), order[:, :, None, None], 1)
+        return torch.from_numpy(fut.astype(np.float32))
 
     def goal_distances(
         self, sim: Simulator | None, state: WorldState, pos: np.ndarray
@@ -417,15 +455,17 @@ class HeroPolicy:
         )
 
 
-def _visible_first(obs: dict[str, np.ndarray]) -> None:
+def _visible_first(obs: dict[str, np.ndarray]) -> np.ndarray:
     """Sort each env's visible pedestrians first and drop the slots no env uses (in place):
-    the graph then has as many nodes as the most crowded view, not ``max_humans``."""
+    the graph then has as many nodes as the most crowded view, not ``max_humans``. Returns
+    the ``(E, n)`` pedestrian index of each kept slot."""
     mask = obs["humans_mask"].astype(bool)
     order = np.argsort(~mask, axis=1, kind="stable")
     n = max(int(mask.sum(axis=1).max(initial=0)), 1)
     order = order[:, :n]
     obs["humans_mask"] = np.take_along_axis(mask, order, 1).astype(np.uint8)
     obs["humans"] = np.take_along_axis(obs["humans"], order[:, :, None, None], 1)
+    return order
 
 
 # -------------------------------------------------------------------- checkpoints

@@ -18,7 +18,7 @@ from heronav.sim.config import (
 )
 from heronav.sim.reward import discounted_return, reward
 from heronav.sim.state import OUTCOMES, WorldState
-from heronav.sim.world import Events, Simulator, layout_pool
+from heronav.sim.world import Events, Simulator, layout_pool, pedestrian_futures
 
 __all__ = [
     "N_ACTIONS",
@@ -38,6 +38,7 @@ __all__ = [
     "crowd_preset",
     "discounted_return",
     "layout_pool",
+    "pedestrian_futures",
     "reward",
     "robot_motion",
     "speeds",

@@ -8,7 +8,9 @@ everything that does. The env and the policies' one-step lookahead use the same 
 
 from __future__ import annotations
 
+import copy
 import hashlib
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -462,3 +464,20 @@ class Simulator:
                     self.layout(s.layout[e]), rng, s.ped_pos[e, i], self.cfg
                 )
                 s.set_route(e, i, wp, dwell)
+
+
+def pedestrian_futures(
+    sim: Simulator, state: WorldState, rngs: Sequence[np.random.Generator], steps: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(E, steps + 1, N, 2)`` positions of every env's pedestrians from now on and their
+    ``(E, N)`` active mask, from one rollout of copies of the state and of the envs' generators
+    (``rngs``, one per env) with the robot standing still: the pedestrians do not see the robot,
+    so its motion does not change theirs."""
+    st = copy.deepcopy(state)
+    gens = [copy.deepcopy(g) for g in rngs]
+    out = [st.ped_pos.copy()]
+    still = np.zeros((st.n_env, 2))
+    for _ in range(steps):
+        st, _ = sim.step(st, still, gens)
+        out.append(st.ped_pos.copy())
+    return np.stack(out, axis=1), st.ped_active.copy()
