@@ -167,20 +167,31 @@ def test_snap_takes_one_point():
         routing.snap_to_free(lay, np.zeros((3, 2)))
 
 
+def _batch_equals_reference(lay, starts, goals) -> list[np.ndarray | None]:
+    """Assert that one ``geodesic_paths`` call gives, pair by pair, what the step-by-step
+    reference gives (waypoints or the same error); returns the reference routes (None for an
+    error)."""
+    batch = routing.geodesic_paths(lay, starts, goals)
+    assert len(batch) == len(starts)
+    refs: list[np.ndarray | None] = []
+    for s, g, out in zip(starts, goals, batch, strict=True):
+        try:
+            ref = routing._geodesic_path_reference(lay, s, g)
+        except UnreachableError as e:
+            assert isinstance(out, UnreachableError) and str(out) == str(e)
+            refs.append(None)
+            continue
+        np.testing.assert_array_equal(out, ref)
+        refs.append(ref)
+    return refs
+
+
 @pytest.mark.parametrize("name", [LAYOUTS[1], LAYOUTS[4]])
 def test_batched_paths_equal_single_queries(name):
     lay = load_layout(name)
     rng = np.random.default_rng(10)
     pairs = _pairs(lay, rng, 40, 20, routing.BODY_RADIUS_M)
-    batch = routing.geodesic_paths(lay, pairs[:, 0], pairs[:, 1])
-    assert len(batch) == len(pairs)
-    for (s, g), out in zip(pairs, batch, strict=True):
-        try:
-            ref = routing._geodesic_path_reference(lay, s, g)
-        except UnreachableError as e:
-            assert isinstance(out, UnreachableError) and str(out) == str(e)
-            continue
-        np.testing.assert_array_equal(out, ref)
+    _batch_equals_reference(lay, pairs[:, 0], pairs[:, 1])
 
 
 @pytest.mark.parametrize("name", [LAYOUTS[0], LAYOUTS[1], LAYOUTS[4]])
@@ -194,13 +205,9 @@ def test_routes_across_a_free_box_skip_the_search_and_equal_it(name):
     goals = starts + rng.uniform(-1.5, 1.5, starts.shape)
     grid = routing._grid(lay, radius_m)
     n_box = 0
-    for s, g, out in zip(starts, goals, routing.geodesic_paths(lay, starts, goals), strict=True):
-        try:
-            ref = routing._geodesic_path_reference(lay, s, g)
-        except UnreachableError as e:
-            assert isinstance(out, UnreachableError) and str(out) == str(e)
+    for s, g, ref in zip(starts, goals, _batch_equals_reference(lay, starts, goals), strict=True):
+        if ref is None:
             continue
-        np.testing.assert_array_equal(out, ref)
         a, b = routing.snap_to_free(lay, s), routing.snap_to_free(lay, g)
         box = grid.blocked[
             min(a[0], b[0]) : max(a[0], b[0]) + 1, min(a[1], b[1]) : max(a[1], b[1]) + 1
