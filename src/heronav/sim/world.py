@@ -473,11 +473,11 @@ def pedestrian_futures(
     ``(E, N)`` active mask, from one rollout of copies of the state and of the envs' generators
     (``rngs``, one per env) with the robot standing still: the pedestrians do not see the robot,
     so its motion does not change theirs."""
-    st = copy.deepcopy(state)
+    st = state.copy()
     gens = [copy.deepcopy(g) for g in rngs]
     out = [st.ped_pos.copy()]
     still = np.zeros((st.n_env, 2))
     for _ in range(steps):
-        st, _ = sim.step(st, still, gens)
+        sim.step(st, still, gens, inplace=True)
         out.append(st.ped_pos.copy())
     return np.stack(out, axis=1), st.ped_active.copy()
