@@ -670,44 +670,36 @@ def _paths(
         if labels[sr, sc] != labels[gr, gc]:
             status[q] = _APART
             continue
-        if _box_is_free(blocked_sum, sr, sc, gr, gc):
-            if n_buf + 2 > buf.shape[0]:
-                grown = np.empty((2 * (n_buf + 2), 2))
-                grown[:n_buf] = buf[:n_buf]
-                buf = grown
-            buf[n_buf, 0] = starts[q, 0]
-            buf[n_buf, 1] = starts[q, 1]
-            buf[n_buf + 1, 0] = goals[q, 0]
-            buf[n_buf + 1, 1] = goals[q, 1]
-            counts[q] = 2
-            n_buf += 2
-            continue
-        end = (gr + 1) * wp + gc + 1
-        n = _dijkstra(
-            closed,
-            off,
-            length,
-            (sr + 1) * wp + sc + 1,
-            end,
-            1.0,
-            np.inf,
-            cum,
-            back,
-            xref,
-            leaf,
-            refs,
-            heads,
-            nxt,
-            prv,
-            touched,
-            settled,
-        )
-        cells = _trace(back, off, wp, end)
-        _clear(cum, back, touched, n, settled)
-        if cells.shape[0] == 0:
-            status[q] = _UNREACHED
-            continue
-        keep = _smooth(blocked, cells, step_cells)
+        if _box_is_free(blocked_sum, sr, sc, gr, gc):  # the route is [start, goal]
+            cells = np.empty((0, 2))
+            keep = np.empty(0, dtype=np.int64)
+        else:
+            end = (gr + 1) * wp + gc + 1
+            n = _dijkstra(
+                closed,
+                off,
+                length,
+                (sr + 1) * wp + sc + 1,
+                end,
+                1.0,
+                np.inf,
+                cum,
+                back,
+                xref,
+                leaf,
+                refs,
+                heads,
+                nxt,
+                prv,
+                touched,
+                settled,
+            )
+            cells = _trace(back, off, wp, end)
+            _clear(cum, back, touched, n, settled)
+            if cells.shape[0] == 0:
+                status[q] = _UNREACHED
+                continue
+            keep = _smooth(blocked, cells, step_cells)
         k = keep.shape[0]
         n_pts = max(k, 2)
         if n_buf + n_pts > buf.shape[0]:
