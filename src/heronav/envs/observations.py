@@ -225,45 +225,38 @@ class Observer:
         d = np.abs(state.ped_pos - state.robot_pos[:, None, :])
         return state.ped_active & (d[..., 0] <= half) & (d[..., 1] <= half)
 
-    def _grids(self, env_layout: np.ndarray, n_of) -> tuple[np.ndarray, np.ndarray]:
-        """The packed block grids (:func:`block_bits`) of every layout of ``env_layout`` for the
-        window ``n_of(layout)`` fine cells wide pooled to ``n / k`` cells, and their ``(L, 8)``
-        rows for :func:`local_maps` (built on first use, per block side ``k``)."""
-        n_pool = len(self.sim.layout_names)
-        rows = np.full((n_pool, 8), -1.0)
+    def _grids(
+        self, env_layout: np.ndarray, window_m: float, cells: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The packed block grids (:func:`block_bits`) of every layout of ``env_layout`` for a
+        ``window_m`` window pooled to ``cells`` cells, and their ``(L, 8)`` rows for
+        :func:`local_maps` (built on first use, per block side ``k``). ``window_m /
+        resolution`` must be ``k * cells`` cells."""
+        rows = np.full((len(self.sim.layout_names), 8), -1.0)
+        ks = set()
         for li in np.unique(env_layout):
             li = int(li)
             if li < 0:
                 continue
             lay = self.sim.layout(li)
-            n, k = n_of(lay)
-            blocks, table = self._blocks.setdefault(k, (np.zeros(0, np.uint16), {}))
-            if li not in table:
-                b = block_bits(layout_bits(lay), k, 1 << WALL)
-                table[li] = (blocks.size, *lay.semantic.shape, *lay.origin_m, lay.resolution_m)
-                blocks = np.concatenate([blocks, b.reshape(-1)])
-                self._blocks[k] = (blocks, table)
-            rows[li] = (*table[li], n, k)
-        ks = {int(rows[li, 7]) for li in np.unique(env_layout) if li >= 0}
-        if len(ks) > 1:
-            raise ValueError(f"layouts of one batch pool the window by different factors {ks}")
-        blocks = self._blocks[ks.pop()][0] if ks else np.zeros(1, np.uint16)
-        return blocks, rows
-
-    def _window_cells(self, window_m: float, cells: int):
-        """``layout -> (N, k)``: the window's fine cells and block side in that layout's grid;
-        ``window_m / resolution`` must be ``k * cells`` cells."""
-
-        def n_of(lay: Layout) -> tuple[int, int]:
             n = int(round(window_m / lay.resolution_m))
             if n % cells or abs(n * lay.resolution_m - window_m) > 1e-9:
                 raise ValueError(
                     f"window_m: {window_m} m is not a multiple of {cells} cells of the "
                     f"{lay.resolution_m} m grid of {lay.name}"
                 )
-            return n, n // cells
-
-        return n_of
+            k = n // cells
+            blocks, table = self._blocks.setdefault(k, (np.zeros(0, np.uint16), {}))
+            if li not in table:
+                b = block_bits(layout_bits(lay), k, 1 << WALL)
+                table[li] = (blocks.size, *lay.semantic.shape, *lay.origin_m, lay.resolution_m)
+                self._blocks[k] = (np.concatenate([blocks, b.reshape(-1)]), table)
+            rows[li] = (*table[li], n, k)
+            ks.add(k)
+        if len(ks) > 1:
+            raise ValueError(f"layouts of one batch pool the window by different factors {ks}")
+        blocks = self._blocks[ks.pop()][0] if ks else np.zeros(1, np.uint16)
+        return blocks, rows
 
     def window_maps(self, state: WorldState, window_m: float, cells: int) -> np.ndarray:
         """``(E, C, cells, cells)`` uint8 local maps over a ``window_m`` square (the local map's
@@ -274,7 +267,7 @@ class Observer:
         if hit is None:
             if len(self._rows) > 64:  # the batch's layouts change with every reset
                 self._rows.clear()
-            hit = self._rows[key] = self._grids(state.layout, self._window_cells(window_m, cells))
+            hit = self._rows[key] = self._grids(state.layout, window_m, cells)
         blocks, grid = hit
         out = np.empty((state.n_env, NUM_CATEGORIES, cells, cells), dtype=np.uint8)
         local_maps(blocks, grid, state.robot_pos, state.layout, np.uint16(1 << WALL), out)
