@@ -78,7 +78,7 @@ class _ResetClock:
         return 1e3 * self.total / max(self.calls, 1)
 
 
-def single(cfg: EnvConfig, seconds: float) -> tuple[float, float, float]:
+def single(cfg: EnvConfig, seconds: float) -> tuple[float, float, float, int]:
     env = HeroNavEnv(cfg)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
@@ -98,7 +98,7 @@ def single(cfg: EnvConfig, seconds: float) -> tuple[float, float, float]:
     return steps / dt, steps / max(dt - reset.total, 1e-9), reset.ms, crowd
 
 
-def batched(cfg: EnvConfig, n_env: int, seconds: float) -> tuple[float, float, float]:
+def batched(cfg: EnvConfig, n_env: int, seconds: float) -> tuple[float, float, float, float]:
     venv = HeroNavVectorEnv(n_env, cfg)
     venv.reset(seed=0)
     rng = np.random.default_rng(0)

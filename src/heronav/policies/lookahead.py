@@ -144,10 +144,6 @@ class HeroPolicy:
 
     name = "hero"
 
-    def bind_env(self, venv: Any) -> None:
-        """Read the vector env's generators (``np_random_list``) for ``true_futures``."""
-        self._venv = venv
-
     def __init__(
         self,
         model: HeroModel,
@@ -178,6 +174,10 @@ class HeroPolicy:
         self._goal_fields: dict[int, tuple[tuple[str, bytes], np.ndarray]] = {}
         self.last_q: np.ndarray | None = None
         self.last_obstacle_hit: np.ndarray | None = None
+
+    def bind_env(self, venv: Any) -> None:
+        """Read the vector env's generators (``np_random_list``) for ``true_futures``."""
+        self._venv = venv
 
     # ---------------------------------------------------------------- observation
     def observer(self, sim: Simulator) -> Observer:
