@@ -20,6 +20,15 @@ from heronav.layouts import (
 )
 from heronav.sim.config import EnvConfig
 
+MAX_CANDIDATES = 1 << 20
+"""Candidate positions :func:`crowdnav_humans` draws for one episode before it starts over.
+
+CrowdNav's rejection loops never give up, and a crowd can jam: at 20 humans on the 4 m circle,
+1 seed in 2,000 found no place for a human in 200,000 candidates, while the slowest of the
+others took 186,000. Starting over changes only episodes that CrowdNav would not finish."""
+MAX_RESTARTS = 8
+"""Placements that jam before :func:`crowdnav_humans` gives up (a crowd too large to fit)."""
+
 
 def crowdnav_humans(
     rule: str,
@@ -41,57 +50,124 @@ def crowdnav_humans(
     the antipode; rejected while the start is within ``r_i + r_j + separation`` of any earlier
     agent's position or goal (the robot first). Square: start uniform in a random half of the
     square, goal uniform in the other half; start tested against positions, goal against goals.
+    After ``3 * MAX_CANDIDATES`` draws (:data:`MAX_CANDIDATES` circle candidates) without a full
+    crowd, the placement starts over with the draws that follow (CrowdNav would loop forever);
+    ``ValueError`` after :data:`MAX_RESTARTS` such starts.
 
     Returns:
         ``(starts, goals)``, each ``(n, 2)``.
     """
-    # Scalar Python arithmetic (the operations of the array formulation, in the same order):
-    # rejection sampling draws many candidates and array calls would dominate the reset.
-    pos = [(float(robot_start[0]), float(robot_start[1]))]
-    goals = [(float(robot_goal[0]), float(robot_goal[1]))]
-    lims = [radius_m + robot_radius_m + separation_m]
-    lim_h = radius_m + radius_m + separation_m
-
-    def clear(x: float, y: float, pts: list[tuple[float, float]]) -> bool:
-        for (qx, qy), lim in zip(pts, lims, strict=True):
-            dx, dy = qx - x, qy - y
-            if math.sqrt(dx * dx + dy * dy) < lim:
-                return False
-        return True
-
-    for _ in range(n):
+    # Rejection sampling draws many candidates (up to a few hundred thousand at 20 humans on
+    # the 4 m circle), so the draws are taken in blocks from the generator and tested in
+    # compiled code; the generator is then set to where the scalar draws one at a time would
+    # have left it. The arithmetic is that of the scalar formulation, in the same order.
+    lims = np.full(n + 1, radius_m + radius_m + separation_m)
+    lims[0] = radius_m + robot_radius_m + separation_m
+    if rule not in ("circle_crossing", "square_crossing"):
+        raise ValueError(f"crowd_rule: {rule!r} is not circle_crossing or square_crossing")
+    bit_gen = rng.bit_generator
+    first = 3 * (8 * n + 16)
+    size, saved, restarts = first, bit_gen.state, 0
+    while True:
+        pos = np.empty((n + 1, 2))
+        goals = np.empty((n + 1, 2))
+        pos[0] = robot_start
+        goals[0] = robot_goal
+        u = rng.random(size)
         if rule == "circle_crossing":
-            while True:
-                angle = rng.random() * np.pi * 2
-                px_noise = (rng.random() - 0.5) * v_pref
-                py_noise = (rng.random() - 0.5) * v_pref
-                x = float(circle_radius_m * np.cos(angle) + px_noise)
-                y = float(circle_radius_m * np.sin(angle) + py_noise)
-                if clear(x, y, pos) and clear(x, y, goals):
-                    break
-            g = (-x, -y)
-        elif rule == "square_crossing":
-            sign = -1.0 if rng.random() > 0.5 else 1.0
-            while True:
-                x = rng.random() * square_width_m * 0.5 * sign
-                y = (rng.random() - 0.5) * square_width_m
-                if clear(x, y, pos):
-                    break
-            while True:
-                gx = rng.random() * square_width_m * 0.5 * -sign
-                gy = (rng.random() - 0.5) * square_width_m
-                if clear(gx, gy, goals):
-                    break
-            g = (gx, gy)
+            xs = circle_radius_m * np.cos(u[0::3] * np.pi * 2) + (u[1::3] - 0.5) * v_pref
+            ys = circle_radius_m * np.sin(u[0::3] * np.pi * 2) + (u[2::3] - 0.5) * v_pref
+            used = _circle_place(xs, ys, pos, goals, lims)
+            used = 3 * used if used >= 0 else used
         else:
-            raise ValueError(f"crowd_rule: {rule!r} is not circle_crossing or square_crossing")
-        pos.append((x, y))
-        goals.append(g)
-        lims.append(lim_h)
-    return (
-        np.array(pos[1:], dtype=np.float64).reshape(n, 2),
-        np.array(goals[1:], dtype=np.float64).reshape(n, 2),
-    )
+            used = _square_place(u, square_width_m, pos, goals, lims)
+        if used >= 0:
+            bit_gen.state = saved
+            rng.random(used)  # the draws the candidates took, one at a time
+            return pos[1:], goals[1:]
+        if size == 3 * MAX_CANDIDATES:  # jammed: start over with the draws that follow
+            restarts += 1
+            if restarts == MAX_RESTARTS:
+                where = (
+                    f"the circle of radius {circle_radius_m} m (scenario.circle_radius_m)"
+                    if rule == "circle_crossing"
+                    else f"the square of side {square_width_m} m (scenario.square_width_m)"
+                )
+                raise ValueError(
+                    f"n_humans: no room for {n} humans on {where}: {MAX_RESTARTS} placements "
+                    f"of {MAX_CANDIDATES} candidates each jammed"
+                )
+            size, saved = first, bit_gen.state
+        else:
+            bit_gen.state = saved
+            size = min(4 * size, 3 * MAX_CANDIDATES)
+
+
+@njit(cache=True, inline="always")
+def _clear(x, y, pts, lims, k):
+    """Whether ``(x, y)`` is at least ``lims[i]`` from each of ``pts[:k]``."""
+    for i in range(k):
+        dx = pts[i, 0] - x
+        dy = pts[i, 1] - y
+        if math.sqrt(dx * dx + dy * dy) < lims[i]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _circle_place(xs, ys, pos, goals, lims):
+    """Circle crossing on candidate starts ``(xs[a], ys[a])`` (three draws each): rows
+    ``1..n`` of ``pos`` / ``goals`` (row 0 is the robot); returns the candidates taken, or
+    ``-1`` if they ran out."""
+    a = 0
+    for h in range(1, pos.shape[0]):
+        while True:
+            if a == xs.shape[0]:
+                return -1
+            x = xs[a]
+            y = ys[a]
+            a += 1
+            if _clear(x, y, pos, lims, h) and _clear(x, y, goals, lims, h):
+                break
+        pos[h, 0] = x
+        pos[h, 1] = y
+        goals[h, 0] = -x
+        goals[h, 1] = -y
+    return a
+
+
+@njit(cache=True)
+def _square_place(u, width, pos, goals, lims):
+    """Square crossing on the uniform draws ``u``: rows ``1..n`` of ``pos`` / ``goals`` (row 0
+    is the robot); returns the draws taken, or ``-1`` if they ran out."""
+    k = 0
+    m = u.shape[0]
+    for h in range(1, pos.shape[0]):
+        if k == m:
+            return -1
+        sign = -1.0 if u[k] > 0.5 else 1.0
+        k += 1
+        while True:
+            if k + 2 > m:
+                return -1
+            x = u[k] * width * 0.5 * sign
+            y = (u[k + 1] - 0.5) * width
+            k += 2
+            if _clear(x, y, pos, lims, h):
+                break
+        while True:
+            if k + 2 > m:
+                return -1
+            gx = u[k] * width * 0.5 * -sign
+            gy = (u[k + 1] - 0.5) * width
+            k += 2
+            if _clear(gx, gy, goals, lims, h):
+                break
+        pos[h, 0] = x
+        pos[h, 1] = y
+        goals[h, 0] = gx
+        goals[h, 1] = gy
+    return k
 
 
 def crowdnav_new_goal(cfg: EnvConfig, rng: np.random.Generator) -> np.ndarray:

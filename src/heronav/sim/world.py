@@ -243,7 +243,7 @@ class Simulator:
                 v_pref=cfg.crowd.v_pref,
             )
             state.layout[e] = -1
-            routes = [(g[None], 0.0) for g in goals]
+            routes = None  # each pedestrian walks straight to its goal (set below at once)
             theta = np.pi / 2
         else:
             if layout is None:
@@ -271,8 +271,14 @@ class Simulator:
         state.robot_theta[e] = theta
         state.ped_active[e, :n] = True
         state.ped_pos[e, :n] = pos
-        for i, (wp, dwell) in enumerate(routes):
-            state.set_route(e, i, wp, dwell)
+        if routes is None:  # set_route(e, i, goals[i][None], 0.0) for every i
+            state.ped_wp[e, :n, 0] = goals
+            state.ped_wp_n[e, :n] = 1
+            state.ped_goal[e, :n] = goals
+            state.ped_dwell[e, :n] = 0.0
+        else:
+            for i, (wp, dwell) in enumerate(routes):
+                state.set_route(e, i, wp, dwell)
         state.ped_hist[e] = state.ped_pos[e][:, None, :]
 
     # ------------------------------------------------------------------ transition
