@@ -20,12 +20,13 @@ from heronav.layouts import (
 )
 from heronav.sim.config import EnvConfig
 
-MAX_CANDIDATES = 1 << 20
+MAX_CANDIDATES = 1 << 21
 """Candidate positions :func:`crowdnav_humans` draws for one episode before it starts over.
 
-CrowdNav's rejection loops never give up, and a crowd can jam: at 20 humans on the 4 m circle,
-1 seed in 2,000 found no place for a human in 200,000 candidates, while the slowest of the
-others took 186,000. Starting over changes only episodes that CrowdNav would not finish."""
+CrowdNav's rejection loops never give up, and a crowd can jam. At 20 humans on the 4 m circle
+(seeds 0-9,999 of ``np.random.default_rng``) a placement took a median 1,607 candidates (99th
+percentile 38,000), two took 1.2 million, and three found no place in 8.4 million. Starting
+over changes only episodes that take more than this many candidates."""
 MAX_RESTARTS = 8
 """Placements that jam before :func:`crowdnav_humans` gives up (a crowd too large to fit)."""
 
