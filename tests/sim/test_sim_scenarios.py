@@ -127,9 +127,15 @@ def _crowdnav_loop(rule, n, rng, start, goal, r, r_robot, circle_r, width, sep, 
 
 @pytest.mark.parametrize("rule", ["circle_crossing", "square_crossing"])
 @pytest.mark.parametrize("n", [0, 1, 5, 10, 16])
-def test_crowdnav_humans_equal_the_scalar_draws(rule, n):
+@pytest.mark.parametrize("small_blocks", [False, True])
+def test_crowdnav_humans_equal_the_scalar_draws(rule, n, small_blocks, monkeypatch):
     """Block draws give CrowdNav's humans bit for bit, and leave the generator where the
-    scalar draws leave it (the rest of the episode draws the same numbers)."""
+    scalar draws leave it (the rest of the episode draws the same numbers); also when tiny
+    first blocks put many block ends inside candidates and humans."""
+    from heronav.sim import scenarios
+
+    if small_blocks:  # circle blocks stay multiples of 3; square blocks of 1, 2, 4, ... draws
+        monkeypatch.setattr(scenarios, "_first_block", lambda n: 3 if rule[0] == "c" else 1)
     args = dict(radius_m=0.3, robot_radius_m=0.3, circle_radius_m=4.0, square_width_m=10.0,
                 separation_m=0.2, v_pref=1.0)  # fmt: skip
     start, goal = np.array([0.0, -4.0]), np.array([0.0, 4.0])

@@ -58,50 +58,65 @@ def crowdnav_humans(
     Returns:
         ``(starts, goals)``, each ``(n, 2)``.
     """
-    # Rejection sampling draws many candidates (up to a few hundred thousand at 20 humans on
-    # the 4 m circle), so the draws are taken in blocks from the generator and tested in
-    # compiled code; the generator is then set to where the scalar draws one at a time would
-    # have left it. The arithmetic is that of the scalar formulation, in the same order.
+    # Rejection sampling draws many candidates (tens of thousands at 20 humans on the 4 m
+    # circle), so the draws are taken in blocks from the generator and tested in compiled
+    # code, each block continuing where the previous one stopped; at the end the generator is
+    # set to where the scalar draws one at a time would have left it. The arithmetic is that
+    # of the scalar formulation, in the same order.
     lims = np.full(n + 1, radius_m + radius_m + separation_m)
     lims[0] = radius_m + robot_radius_m + separation_m
     if rule not in ("circle_crossing", "square_crossing"):
         raise ValueError(f"crowd_rule: {rule!r} is not circle_crossing or square_crossing")
+    pos = np.empty((n + 1, 2))
+    goals = np.empty((n + 1, 2))
+    pos[0] = robot_start
+    goals[0] = robot_goal
     bit_gen = rng.bit_generator
-    first = 3 * (8 * n + 16)
-    size, saved, restarts = first, bit_gen.state, 0
+    cap = 3 * MAX_CANDIDATES
+    at = np.array([1.0, 0.0, 0.0, 0.0, 0.0])  # where the placement stands (see _square_place)
+    left = np.empty(0)  # draws of the last block not taken yet (a square candidate takes 2)
+    spent, size, restarts = 0, _first_block(n), 0
     while True:
-        pos = np.empty((n + 1, 2))
-        goals = np.empty((n + 1, 2))
-        pos[0] = robot_start
-        goals[0] = robot_goal
-        u = rng.random(size)
-        if rule == "circle_crossing":
-            xs = circle_radius_m * np.cos(u[0::3] * np.pi * 2) + (u[1::3] - 0.5) * v_pref
-            ys = circle_radius_m * np.sin(u[0::3] * np.pi * 2) + (u[2::3] - 0.5) * v_pref
-            used = _circle_place(xs, ys, pos, goals, lims)
-            used = 3 * used if used >= 0 else used
+        saved = bit_gen.state
+        take = min(size, cap - spent)
+        fresh = rng.random(take)
+        u = np.concatenate((left, fresh)) if left.size else fresh
+        spent += take
+        if rule == "circle_crossing":  # three draws a candidate; blocks of multiples of 3
+            angle = u[0::3] * np.pi * 2
+            xs = circle_radius_m * np.cos(angle) + (u[1::3] - 0.5) * v_pref
+            ys = circle_radius_m * np.sin(angle) + (u[2::3] - 0.5) * v_pref
+            done, k = _circle_place(xs, ys, pos, goals, lims, at)
         else:
-            used = _square_place(u, square_width_m, pos, goals, lims)
-        if used >= 0:
+            done, k = _square_place(u, square_width_m, pos, goals, lims, at)
+        if done:
             bit_gen.state = saved
-            rng.random(used)  # the draws the candidates took, one at a time
+            rng.random(k - left.size)  # this block's draws the candidates took
             return pos[1:], goals[1:]
-        if size == 3 * MAX_CANDIDATES:  # jammed: start over with the draws that follow
-            restarts += 1
-            if restarts == MAX_RESTARTS:
-                where = (
-                    f"the circle of radius {circle_radius_m} m (scenario.circle_radius_m)"
-                    if rule == "circle_crossing"
-                    else f"the square of side {square_width_m} m (scenario.square_width_m)"
-                )
-                raise ValueError(
-                    f"n_humans: no room for {n} humans on {where}: {MAX_RESTARTS} placements "
-                    f"of {MAX_CANDIDATES} candidates each jammed"
-                )
-            size, saved = first, bit_gen.state
-        else:
-            bit_gen.state = saved
-            size = min(4 * size, 3 * MAX_CANDIDATES)
+        left = u[k:]
+        if spent < cap:
+            size *= 2
+            continue
+        # jammed: start over with the draws that follow
+        restarts += 1
+        if restarts == MAX_RESTARTS:
+            where = (
+                f"the circle of radius {circle_radius_m} m (scenario.circle_radius_m)"
+                if rule == "circle_crossing"
+                else f"the square of side {square_width_m} m (scenario.square_width_m)"
+            )
+            raise ValueError(
+                f"n_humans: no room for {n} humans on {where}: {MAX_RESTARTS} placements "
+                f"of {MAX_CANDIDATES} candidates each jammed"
+            )
+        at[:] = (1.0, 0.0, 0.0, 0.0, 0.0)
+        left = np.empty(0)
+        spent, size = 0, _first_block(n)
+
+
+def _first_block(n: int) -> int:
+    """Draws in the first block of :func:`crowdnav_humans` (a multiple of 3)."""
+    return 3 * (8 * n + 16)
 
 
 @njit(cache=True, inline="always")
@@ -116,59 +131,77 @@ def _clear(x, y, pts, lims, k):
 
 
 @njit(cache=True)
-def _circle_place(xs, ys, pos, goals, lims):
-    """Circle crossing on candidate starts ``(xs[a], ys[a])`` (three draws each): rows
-    ``1..n`` of ``pos`` / ``goals`` (row 0 is the robot); returns the candidates taken, or
-    ``-1`` if they ran out."""
+def _circle_place(xs, ys, pos, goals, lims, at):
+    """Circle crossing on the candidate starts ``(xs[a], ys[a])`` (three draws each), from
+    human ``at[0]`` on: fills rows of ``pos`` / ``goals`` (row 0 is the robot). Returns
+    ``(done, draws taken)``; when not done every candidate was taken and ``at[0]`` is the
+    human still to place."""
+    h = int(at[0])
     a = 0
-    for h in range(1, pos.shape[0]):
-        while True:
-            if a == xs.shape[0]:
-                return -1
-            x = xs[a]
-            y = ys[a]
-            a += 1
-            if _clear(x, y, pos, lims, h) and _clear(x, y, goals, lims, h):
-                break
-        pos[h, 0] = x
-        pos[h, 1] = y
-        goals[h, 0] = -x
-        goals[h, 1] = -y
-    return a
+    while h < pos.shape[0]:
+        if a == xs.shape[0]:
+            break
+        x = xs[a]
+        y = ys[a]
+        a += 1
+        if _clear(x, y, pos, lims, h) and _clear(x, y, goals, lims, h):
+            pos[h, 0] = x
+            pos[h, 1] = y
+            goals[h, 0] = -x
+            goals[h, 1] = -y
+            h += 1
+    at[0] = h
+    return h == pos.shape[0], 3 * a
 
 
 @njit(cache=True)
-def _square_place(u, width, pos, goals, lims):
-    """Square crossing on the uniform draws ``u``: rows ``1..n`` of ``pos`` / ``goals`` (row 0
-    is the robot); returns the draws taken, or ``-1`` if they ran out."""
+def _square_place(u, width, pos, goals, lims, at):
+    """Square crossing on the uniform draws ``u``, from where ``at = (human, stage, sign, x,
+    y)`` stands (stage 0: the side is drawn next, 1: the start, 2: the goal of the accepted
+    start ``(x, y)``): fills rows of ``pos`` / ``goals`` (row 0 is the robot). Returns
+    ``(done, draws taken)``; a candidate is not begun without its two draws, and ``at`` is
+    updated where not done."""
+    h = int(at[0])
+    stage = int(at[1])
+    sign = at[2]
+    x = at[3]
+    y = at[4]
     k = 0
     m = u.shape[0]
-    for h in range(1, pos.shape[0]):
-        if k == m:
-            return -1
-        sign = -1.0 if u[k] > 0.5 else 1.0
-        k += 1
-        while True:
+    while h < pos.shape[0]:
+        if stage == 0:
+            if k + 1 > m:
+                break
+            sign = -1.0 if u[k] > 0.5 else 1.0
+            k += 1
+            stage = 1
+        elif stage == 1:
             if k + 2 > m:
-                return -1
+                break
             x = u[k] * width * 0.5 * sign
             y = (u[k + 1] - 0.5) * width
             k += 2
             if _clear(x, y, pos, lims, h):
-                break
-        while True:
+                stage = 2
+        else:
             if k + 2 > m:
-                return -1
+                break
             gx = u[k] * width * 0.5 * -sign
             gy = (u[k + 1] - 0.5) * width
             k += 2
             if _clear(gx, gy, goals, lims, h):
-                break
-        pos[h, 0] = x
-        pos[h, 1] = y
-        goals[h, 0] = gx
-        goals[h, 1] = gy
-    return k
+                pos[h, 0] = x
+                pos[h, 1] = y
+                goals[h, 0] = gx
+                goals[h, 1] = gy
+                h += 1
+                stage = 0
+    at[0] = h
+    at[1] = stage
+    at[2] = sign
+    at[3] = x
+    at[4] = y
+    return h == pos.shape[0], k
 
 
 def crowdnav_new_goal(cfg: EnvConfig, rng: np.random.Generator) -> np.ndarray:
