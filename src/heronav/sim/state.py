@@ -132,3 +132,13 @@ class WorldState:
         self.ped_wp_i[e, i] = 0
         self.ped_goal[e, i] = wp[-1]
         self.ped_dwell[e, i] = dwell_s
+
+    def set_goals(self, e: int, goals: np.ndarray) -> None:
+        """:meth:`set_route` of pedestrians ``0 .. K - 1`` of env ``e`` straight to ``goals``
+        ``(K, 2)``, without a dwell, in one go."""
+        k = len(goals)
+        self.ped_wp[e, :k, 0] = goals
+        self.ped_wp_n[e, :k] = 1
+        self.ped_wp_i[e, :k] = 0
+        self.ped_goal[e, :k] = goals
+        self.ped_dwell[e, :k] = 0.0

@@ -271,11 +271,8 @@ class Simulator:
         state.robot_theta[e] = theta
         state.ped_active[e, :n] = True
         state.ped_pos[e, :n] = pos
-        if routes is None:  # set_route(e, i, goals[i][None], 0.0) for every i
-            state.ped_wp[e, :n, 0] = goals
-            state.ped_wp_n[e, :n] = 1
-            state.ped_goal[e, :n] = goals
-            state.ped_dwell[e, :n] = 0.0
+        if routes is None:
+            state.set_goals(e, goals)
         else:
             for i, (wp, dwell) in enumerate(routes):
                 state.set_route(e, i, wp, dwell)
