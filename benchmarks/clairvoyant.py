@@ -4,7 +4,7 @@ Run: ``python benchmarks/clairvoyant.py [--episodes 1000] [--seed 0] [--humans N
 [--humans-per-m2 D] [--out rows.csv]`` (the test episodes of ``heronav eval --scenario crowd+env``
 by default; ``--seeds val`` for the validation ones). Prints the success rate of the replayed
 plans with its Wilson 95 % interval, by layout source, and the episodes with no plan found.
-See :mod:`heronav.bench.clairvoyant` for the search and what its figure bounds.
+See :mod:`heronav.policies.clairvoyant` for the search and what its figure bounds.
 """
 
 from __future__ import annotations
@@ -18,9 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from heronav.bench.clairvoyant import DEDUP_M, LATTICE_M, SAMPLE_M, run
+from heronav.bench.clairvoyant import run
 from heronav.bench.metrics import wilson_interval
 from heronav.bench.seeds import episode_seeds
+from heronav.policies.clairvoyant import DEDUP_M, LATTICE_M, SAMPLE_M
 from heronav.predict.train import _atomic_text
 from heronav.sim import EnvConfig
 

@@ -1,4 +1,4 @@
-"""The clairvoyant search (:mod:`heronav.bench.clairvoyant`): the crowd's future it reads is the
+"""The clairvoyant search (:mod:`heronav.policies.clairvoyant`): the crowd's future it reads is the
 crowd the env then plays, its plans replay to the goal, and on hand-made cases it finds the
 way round a pedestrian, and none where a pedestrian holds the goal."""
 
@@ -9,11 +9,12 @@ import math
 import numpy as np
 import pytest
 
-from heronav.bench.clairvoyant import _search, pedestrian_futures, plan_episode, run
+from heronav.bench.clairvoyant import run
 from heronav.bench.runner import episode_layout
 from heronav.bench.seeds import episode_seeds
 from heronav.envs import HeroNavVectorEnv
-from heronav.sim import EnvConfig, action_table
+from heronav.policies.clairvoyant import SearchInputs, plan_episode, search
+from heronav.sim import EnvConfig, action_table, crowd_preset, kernel_params, pedestrian_futures
 
 CFG = EnvConfig().replace(max_steps=30, scenario={"split": "test", "max_layouts": 4})
 
@@ -55,16 +56,21 @@ def test_a_plan_of_one_episode_is_the_same_alone_and_in_a_run():
 
 
 def _open_search(start, goal, peds, n_steps=20):
-    """The kernel in open space: a lattice far from every obstacle, no segments, no pruning."""
-    vel = action_table(1.0, "holonomic")
-    lat = np.full((400, 400), 100.0)  # 10 m x 10 m at 2.5 cm from (-5, -5)
+    """The search in open space: a lattice far from every obstacle, no segments, no pruning."""
     peds = np.asarray(peds, dtype=np.float64).reshape(n_steps + 1, -1, 2)
-    return _search(
-        np.asarray(start, float), np.asarray(goal, float), peds,
-        np.ones(peds.shape[1], dtype=np.bool_), vel, 0.25, 0.3, 0.3, 0.3, lat, -5.0, -5.0,
-        0.025, np.zeros((0, 4)), np.zeros((100, 100)), -5.0, -5.0, 0.1, 0.25, 0.05, 0.05,
-        1_000_000,
+    plan = search(
+        SearchInputs(
+            par=kernel_params(crowd_preset(0)), start=np.asarray(start, float),
+            goal=np.asarray(goal, float), peds=peds, active=np.ones(peds.shape[1], dtype=np.bool_),
+            ped_r=np.full(peds.shape[1], 0.3), robot_r=0.3, table=action_table(1.0, "holonomic"),
+            lattice=np.full((400, 400), 100.0), lattice_x0=-5.0, lattice_y0=-5.0,
+            lattice_step=0.025, segs=np.zeros((0, 4)), field=np.zeros((100, 100)),
+            field_x0=-5.0, field_y0=-5.0, field_res=0.1, reach_m=0.25, dedup_m=0.05,
+            sample_m=0.05, max_states=1_000_000,
+        )
     )  # fmt: skip
+    codes = {"found": len(plan.actions), "late": -1, "budget": -2, "trapped": -3}
+    return codes[plan.status], plan.actions, plan.alive_steps
 
 
 def _positions(start, acts):
@@ -110,8 +116,8 @@ def test_the_search_needs_holonomic_robots(kinematics):
 
 
 def test_threaded_planning_equals_planning_one_after_the_other():
-    from heronav.bench.clairvoyant import ClairvoyantExpert
     from heronav.policies import make_policy
+    from heronav.policies.clairvoyant import ClairvoyantExpert
 
     venv = HeroNavVectorEnv(3, CFG)
     venv.reset(seed=11, options={"layout": 3})

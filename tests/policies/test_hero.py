@@ -23,7 +23,7 @@ from heronav.policies.lookahead import (
     load_checkpoint,
     save_checkpoint,
 )
-from heronav.sim import EnvConfig, Simulator, crowd_preset, reward
+from heronav.sim import EnvConfig, Simulator, crowd_preset
 
 CROWD = crowd_preset(5).replace(action="discrete")
 LAYOUT = EnvConfig(scenario={"layouts": ["procthor/houses_20/house_3"], "n_humans": 6})
@@ -147,13 +147,14 @@ def test_lookahead_picks_the_best_action_of_a_known_value(cfg):
     table = pol.table
     p1 = st.robot_pos[:, None] + table[None] * cfg.dt_s
     dist = np.linalg.norm(st.robot_goal[:, None] - p1, axis=-1)
-    r, term = pol.rewards(sim, st, o, p1)
+    step = pol.lookahead(sim, st, o)
+    r, term = step.reward, step.terminal
+    assert np.allclose(step.p1, p1)
     expect = r + cfg.reward.gamma ** (cfg.dt_s * cfg.robot.v_pref) * np.where(term, 0, -dist)
     assert np.allclose(q, expect, atol=1e-5)
     assert np.array_equal(act, np.argmax(expect, axis=1))
     # No action is rewarded above the alive term -0.005 (t + 1) unless it reaches the goal.
-    alive = reward(st.t + 1, np.full(st.n_env, np.inf), *([np.zeros(st.n_env, bool)] * 3),
-                   cfg.reward, cfg.dt_s)  # fmt: skip
+    alive = -cfg.reward.time_penalty * (st.t + 1.0)
     assert (
         r[dist >= cfg.robot.goal_tolerance_m]
         <= np.repeat(alive, r.shape[1])[(dist >= cfg.robot.goal_tolerance_m).ravel()] + 1e-12
@@ -169,8 +170,8 @@ def test_lookahead_reward_sees_a_collision_ahead():
     st.ped_pos[0, 0] = ahead
     st.ped_hist[0, 0] = ahead  # standing still: predicted to stay
     o = pol.observe(sim, st)
-    _, p1 = pol.candidates(st, o)
-    r, term = pol.rewards(sim, st, o, p1)
+    step = pol.lookahead(sim, st, o)
+    r, term = step.reward, step.terminal
     fast_up = 1 + 4 * 25 + 6  # speed 1 m/s, heading 6/25 of a turn (86 deg): straight at it
     assert term[0, fast_up] and r[0, fast_up] == CROWD.reward.collision_human
     assert not term[0, 0]  # stopping is safe
@@ -380,8 +381,7 @@ def test_known_obstacle_actions_are_left_out_of_the_argmax_and_the_exploration()
     hit = pol.last_obstacle_hit[0]
     assert hit.any() and not hit.all() and not hit[0]  # stopping never meets a wall
     assert np.isneginf(q[0, hit]).all() and np.isfinite(q[0, ~hit]).all()
-    _, p1 = pol.candidates(st, o)
-    r, _ = pol.rewards(sim, st, o, p1)
+    r = pol.lookahead(sim, st, o).reward
     assert np.all(r[0, hit] == LAYOUT.reward.collision_obstacle)
     assert not hit[pol.act(sim, st)[0]]
     rng = np.random.default_rng(0)
@@ -412,8 +412,8 @@ def test_geodesic_goal_distance_in_the_robot_node():
         assert path - 0.05 <= node[e] <= 1.08 * path + 0.05
     assert (node > straight + 1.0).any()  # env 1 goes round a wall (3.75 m straight, 5.6 m)
     # Every candidate pose gets its own lookup; the other features are unchanged.
-    c, _ = geo.candidates(st, o)
-    c_plain, _ = plain.candidates(st, o_plain)
+    c = geo.candidates(st, o, geo.lookahead(sim, st, o))
+    c_plain = plain.candidates(st, o_plain, plain.lookahead(sim, st, o_plain))
     assert (c.robot[..., 0] != c_plain.robot[..., 0]).any()
     assert torch.equal(c.robot[..., 1:], c_plain.robot[..., 1:])
     d = geo.goal_distances(sim, st, st.robot_pos[:, None])

@@ -7,35 +7,39 @@ import math
 import numpy as np
 import pytest
 
+from heronav.bench.metrics import discounted_return
 from heronav.sim import (
+    OUTCOME_COLLISION_HUMAN,
+    OUTCOME_COLLISION_OBSTACLE,
+    OUTCOME_RUNNING,
+    OUTCOME_SUCCESS,
+    OUTCOME_TIMEOUT,
     ConfigError,
     EnvConfig,
-    RewardConfig,
     Simulator,
     action_table,
     crowd_preset,
-    discounted_return,
-    reward,
+    evaluate_actions,
+    kernel_params,
+    robot_motion,
+    step_outcome,
     sweep_collisions,
 )
 from heronav.sim.collision import pack_segments
-from heronav.sim.state import OUTCOME_COLLISION_HUMAN, OUTCOME_COLLISION_OBSTACLE, OUTCOME_SUCCESS
 
-CFG = RewardConfig()
+PAR = kernel_params(EnvConfig())
 
 
-def _r(steps=1, d_min=np.inf, ch=False, co=False, goal=False, dt=0.25):
-    return float(
-        reward(
-            np.array([steps]),
-            np.array([d_min]),
-            np.array([ch]),
-            np.array([co]),
-            np.array([goal]),
-            CFG,
-            dt,
-        )[0]
+def _outcome(steps=1, d_min=np.inf, ch=False, co=False, goal=False, par=PAR):
+    """Eq. 2 through the transition's own outcome function: ``ch`` a pedestrian hit, ``co`` a
+    path 0.1 m into an obstacle, ``goal`` an end 0.1 m from the goal (tolerance 0.3 m)."""
+    return step_outcome(
+        par, steps, 0 if ch else -1, -0.1 if co else 1.0, 0.1 if goal else 2.0, d_min
     )
+
+
+def _r(**kw):
+    return float(_outcome(**kw)[1])
 
 
 def test_reward_alive_is_minus_0005_T():
@@ -44,10 +48,9 @@ def test_reward_alive_is_minus_0005_T():
 
 
 def test_reward_constant_time_penalty_mode():
-    cfg = CFG.replace(time_penalty_mode="constant")
-    args = [np.array([v]) for v in (37, 0.2, False, False, False)]
-    assert reward(*args, cfg, 0.25)[0] == pytest.approx(-0.005 - 0.075)
-    assert reward(np.array([37]), np.array([np.inf]), *args[2:], cfg, 0.25)[0] == -0.005
+    par = kernel_params(EnvConfig().replace(reward={"time_penalty_mode": "constant"}))
+    assert _r(steps=37, d_min=0.2, par=par) == pytest.approx(-0.005 - 0.075)
+    assert _r(steps=37, par=par) == -0.005
     # The compiled transition computes the same alive reward in both modes.
     for mode, expect in (("elapsed", -0.005), ("constant", -0.005)):
         env = crowd_preset(0).replace(reward={"time_penalty_mode": mode})
@@ -72,6 +75,61 @@ def test_reward_terminal_cases_replace_the_alive_terms():
     assert _r(steps=10, d_min=-0.1, ch=True) == -0.5
     assert _r(steps=10, ch=True, co=True, goal=True) == -0.5  # human first
     assert _r(steps=10, co=True, goal=True) == -0.25
+
+
+def test_outcome_precedence_and_timeout():
+    assert _outcome(steps=10, ch=True, co=True, goal=True)[0] == OUTCOME_COLLISION_HUMAN
+    assert _outcome(steps=10, co=True, goal=True)[0] == OUTCOME_COLLISION_OBSTACLE
+    assert _outcome(steps=10, goal=True)[0] == OUTCOME_SUCCESS
+    assert _outcome(steps=49)[0] == OUTCOME_RUNNING
+    code, r = _outcome(steps=50, d_min=0.2)  # the step limit: alive reward, timeout code
+    assert code == OUTCOME_TIMEOUT and r == pytest.approx(-0.25 - 0.075)
+    assert _outcome(steps=50, goal=True)[0] == OUTCOME_SUCCESS  # the goal on the last step
+
+
+def test_robot_motion_holonomic_and_unicycle():
+    vx, vy, th = robot_motion(False, 0.3, 0.0, -1.0)
+    assert (vx, vy) == (0.0, -1.0) and th == pytest.approx(-math.pi / 2)
+    assert robot_motion(False, 0.3, 0.0, 0.0) == (0.0, 0.0, 0.3)  # stopped: heading kept
+    vx, vy, th = robot_motion(True, math.pi - 0.1, 0.5, 0.3)  # wraps to (-pi, pi]
+    assert th == pytest.approx(-math.pi + 0.2)
+    assert (vx, vy) == pytest.approx((0.5 * math.cos(th), 0.5 * math.sin(th)))
+
+
+@pytest.mark.parametrize("kinematics", ["holonomic", "unicycle"])
+def test_evaluate_actions_is_the_env_step_of_every_action(kinematics):
+    # The lookahead's transition, given the pedestrians' true next positions, is the env's step.
+    cfg = EnvConfig(
+        scenario={"layouts": ["procthor/house_100"], "n_humans": 6, "humans_per_m2": 0.0},
+        robot={"kinematics": kinematics},
+        action="discrete",
+    )
+    sim = Simulator(cfg, 2)
+    st = sim.new_state()
+    rngs = [np.random.default_rng(40 + e) for e in range(2)]
+    for e in range(2):
+        sim.reset_env(st, e, rngs[e])
+    for _ in range(3):
+        sim.step(st, np.zeros((2, 2)), rngs, inplace=True)
+    st.robot_pos[1] = st.ped_pos[1, 0] + [0.55, 0.0]  # env 1: a pedestrian within reach
+    st.t[0] = cfg.max_steps - 1  # env 0: its last step
+    rb = cfg.robot
+    table = action_table(rb.v_pref, rb.kinematics, rb.rotation_max_rad)
+    nxt, _ = sim.step(st, np.zeros((2, 2)), [np.random.default_rng(0)] * 2)
+    e, a, n = 2, len(table), st.ped_pos.shape[1]
+    p1, vel = np.empty((e, a, 2)), np.empty((e, a, 2))
+    theta, r, code = np.empty((e, a)), np.empty((e, a)), np.empty((e, a), dtype=np.int64)
+    evaluate_actions(
+        kernel_params(cfg), table, st.robot_pos, st.robot_theta, st.robot_goal, st.t,
+        np.full(e, rb.radius_m), st.ped_pos, nxt.ped_pos, np.full((e, n), cfg.crowd.radius_m),
+        st.ped_active, sim.segments, sim.segment_offsets, st.layout, p1, vel, theta, r, code,
+    )  # fmt: skip
+    for k in range(a):
+        s1, ev = sim.step(st, np.tile(table[k], (2, 1)), [np.random.default_rng(0)] * 2)
+        assert np.array_equal(s1.robot_pos, p1[:, k]) and np.array_equal(s1.robot_vel, vel[:, k])
+        assert np.array_equal(s1.robot_theta, theta[:, k])
+        assert np.array_equal(ev.reward, r[:, k]) and np.array_equal(ev.outcome, code[:, k])
+    assert (code[0] == OUTCOME_TIMEOUT).any() and (code[1] == OUTCOME_COLLISION_HUMAN).any()
 
 
 def test_discounted_return_uses_gamma_to_the_t_dt_vp():

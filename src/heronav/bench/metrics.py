@@ -46,6 +46,15 @@ def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float,
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
+def discounted_return(
+    rewards: Sequence[float] | np.ndarray, gamma: float, dt_s: float, v_pref: float
+) -> float:
+    """``sum_t gamma^(t dt v_p) r_t`` with ``t = 0, 1, ...`` (CrowdNav's "total reward", the
+    AR metric)."""
+    r = np.asarray(rewards, dtype=np.float64)
+    return float(np.sum(gamma ** (np.arange(r.size) * dt_s * v_pref) * r))
+
+
 class EpisodeAccumulator:
     """Accumulates one episode's row from per-step ``info`` values.
 
@@ -78,7 +87,7 @@ class EpisodeAccumulator:
     def row(self, **meta: Any) -> dict[str, Any]:
         """The episode's row (``meta``: episode, seed, layout, n_humans)."""
         r = np.asarray(self.rewards)
-        disc = float(np.sum(self.gamma ** (np.arange(r.size) * self.dt_s * self.v_pref) * r))
+        disc = discounted_return(r, self.gamma, self.dt_s, self.v_pref)
         out = {k: meta.get(k, "") for k in ("episode", "seed", "layout", "n_humans")}
         out.update(
             outcome=OUTCOMES[self.outcome],

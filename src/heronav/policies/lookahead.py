@@ -1,13 +1,13 @@
 """The HERO policy: one-step lookahead over the 126 actions with the value network (Eq. 1).
 
-For every action the lookahead builds the exact next robot state (:func:`heronav.sim.robot_motion`),
-the predicted pedestrians (STGCN, :mod:`heronav.policies.hero_features`), the next map (a crop
-of the shared map window: the known map, "exact", or the learned predictor of Eq. 8,
-"learned"), and the reward of Eq. 2 from the env's own functions
-(:func:`heronav.sim.sweep_collisions` against the predicted pedestrians and the known
-obstacles, :func:`heronav.sim.reward`); it picks ``argmax_a R + gamma^(dt v_p) V(S'_a)``, a
-terminal candidate (collision or goal) taking no bootstrap. All actions and envs go through
-the network in one batched pass.
+For every action the lookahead takes the env's own transition one step ahead
+(:func:`heronav.sim.evaluate_actions`: the robot's motion, the swept collisions against the
+predicted pedestrians and the known obstacle segments, the outcome and the reward of Eq. 2),
+builds the candidate next states with the predicted pedestrians (STGCN,
+:mod:`heronav.policies.hero_features`) and the next map (a crop of the shared map window: the
+known map, "exact", or the learned predictor of Eq. 8, "learned"), and picks
+``argmax_a R + gamma^(dt v_p) V(S'_a)``, a terminal candidate (collision or goal) taking no
+bootstrap. All actions and envs go through the network in one batched pass.
 """
 
 from __future__ import annotations
@@ -29,15 +29,17 @@ from heronav.policies.unet import MapPredictor
 from heronav.predict import Predictor
 from heronav.predict.train import atomic_save
 from heronav.sim import (
+    OUTCOME_COLLISION_OBSTACLE,
+    OUTCOME_RUNNING,
+    OUTCOME_TIMEOUT,
     EnvConfig,
     Simulator,
     WorldState,
     action_table,
+    evaluate_actions,
+    kernel_params,
     pedestrian_futures,
-    reward,
-    robot_motion,
 )
-from heronav.sim.collision import sweep_collisions
 from heronav.sim.config import ConfigBase, _f
 
 MAP_SOURCES = ("local", "cumulative", "none")
@@ -111,6 +113,27 @@ class HeroModel(nn.Module):
 
 
 @dataclass
+class Lookahead:
+    """Every action of ``E`` envs one step ahead (:meth:`HeroPolicy.lookahead`), ``A = 126``.
+
+    Attributes:
+        p1: ``(E, A, 2)`` end positions; ``vel``: ``(E, A, 2)`` velocities; ``theta``:
+            ``(E, A)`` headings.
+        reward: ``(E, A)`` Eq. 2 reward; ``outcome``: ``(E, A)`` outcome codes
+            (:data:`heronav.sim.OUTCOMES`).
+        terminal: ``(E, A)`` no bootstrap: a collision or the goal, and the step limit with
+            ``timeout_terminal``.
+    """
+
+    p1: np.ndarray
+    vel: np.ndarray
+    theta: np.ndarray
+    reward: np.ndarray
+    outcome: np.ndarray
+    terminal: np.ndarray
+
+
+@dataclass
 class Observed:
     """What one decision needs, for ``E`` envs (also what the replay buffer stores).
 
@@ -172,6 +195,8 @@ class HeroPolicy:
         self.hidden = torch.zeros(0, model.value.hidden_size)
         self.h_in = torch.zeros(0, model.value.hidden_size)
         self._goal_fields: dict[int, tuple[tuple[str, bytes], np.ndarray]] = {}
+        self._par = kernel_params(env_cfg)
+        self._radii_e: tuple[int, int] = (-1, -1)
         self.last_q: np.ndarray | None = None
         self.last_obstacle_hit: np.ndarray | None = None
 
@@ -305,80 +330,68 @@ class HeroPolicy:
             return window, self.model.map_predictor(inner)
 
     # ---------------------------------------------------------------- lookahead
-    def candidates(self, state: WorldState, o: Observed) -> tuple[Candidates, np.ndarray]:
-        """The 126 candidate next states of every env and the env-side motion ``p1 (E, A, 2)``."""
-        rb = self.env_cfg.robot
+    def lookahead(self, sim: Simulator, state: WorldState, o: Observed) -> Lookahead:
+        """Every action of every env one step ahead, through the env's transition
+        (:func:`heronav.sim.evaluate_actions`) against the predicted pedestrians (visible ones,
+        the first two positions of ``o.futures``) and the layout's obstacle segments."""
         e, a = state.n_env, self.table.shape[0]
-        params = np.broadcast_to(self.table, (e, a, 2))
-        vel, theta = robot_motion(
-            np.repeat(state.robot_theta[:, None], a, 1), params, rb.kinematics
+        fut = o.futures.numpy()
+        q0 = np.ascontiguousarray(fut[:, :, 0], dtype=np.float64)
+        q1 = np.ascontiguousarray(fut[:, :, 1], dtype=np.float64)
+        n = q0.shape[1]
+        if self._radii_e != (e, n):
+            c = self.env_cfg
+            self._robot_r = np.full(e, c.robot.radius_m)
+            self._ped_r = np.full((e, n), c.crowd.radius_m)
+            self._radii_e = (e, n)
+        p1, vel = np.empty((e, a, 2)), np.empty((e, a, 2))
+        theta, r = np.empty((e, a)), np.empty((e, a))
+        outcome = np.empty((e, a), dtype=np.int64)
+        evaluate_actions(
+            self._par,
+            self.table,
+            state.robot_pos,
+            state.robot_theta,
+            state.robot_goal,
+            state.t,
+            self._robot_r,
+            q0,
+            q1,
+            self._ped_r,
+            o.current.mask.numpy(),
+            sim.segments,
+            sim.segment_offsets,
+            state.layout,
+            p1,
+            vel,
+            theta,
+            r,
+            outcome,
         )
-        p1 = state.robot_pos[:, None, :] + vel * self.env_cfg.dt_s
+        terminal = outcome != OUTCOME_RUNNING
+        if not self.cfg.timeout_terminal:
+            terminal &= outcome != OUTCOME_TIMEOUT
+        return Lookahead(p1, vel, theta, r, outcome, terminal)
+
+    def candidates(self, state: WorldState, o: Observed, step: Lookahead) -> Candidates:
+        """The 126 candidate next states of every env (network inputs) after ``step``."""
+        e, a = step.reward.shape
         f32 = torch.float32
         t1 = np.repeat(((state.t + 1) / self.env_cfg.max_steps)[:, None], a, 1)
         k = self.cfg.net.horizon
-        cand = make_candidates(
-            torch.as_tensor(p1, dtype=f32),
-            torch.as_tensor(vel, dtype=f32),
-            torch.as_tensor(theta, dtype=f32),
+        return make_candidates(
+            torch.as_tensor(step.p1, dtype=f32),
+            torch.as_tensor(step.vel, dtype=f32),
+            torch.as_tensor(step.theta, dtype=f32),
             torch.as_tensor(t1, dtype=f32),
             torch.as_tensor(state.robot_goal, dtype=f32),
             o.futures[:, :, 1 : k + 2],
             o.current.mask,
             torch.as_tensor(state.robot_pos, dtype=f32),
             o.net_maps,
-            goal_dist=self.goal_distances(self._sim, state, p1),
+            goal_dist=self.goal_distances(self._sim, state, step.p1),
             **self._radii(),
         )
-        return cand, p1
-
-    def rewards(
-        self, sim: Simulator, state: WorldState, o: Observed, p1: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Eq. 2 reward and terminal flag ``(E, A)`` of each action, against the predicted
-        pedestrians (visible ones) and the layout's obstacle segments (swept discs); with
-        ``timeout_terminal`` the last step of the episode is terminal too."""
-        cfg = self.env_cfg
-        e, a = p1.shape[:2]
-        n = o.futures.shape[1]
-        fut = o.futures.numpy().astype(np.float64)
-        q0 = np.repeat(fut[:, None, :, 0], a, 1).reshape(e * a, n, 2)
-        q1 = np.repeat(fut[:, None, :, 1], a, 1).reshape(e * a, n, 2)
-        active = np.repeat(o.current.mask.numpy()[:, None], a, 1).reshape(e * a, n)
-        p0 = np.repeat(state.robot_pos[:, None], a, 1).reshape(e * a, 2)
-        p1f = np.ascontiguousarray(p1.reshape(e * a, 2))
-        lay = np.repeat(state.layout, a)
-        d_min = np.empty(e * a)
-        hit = np.empty(e * a, dtype=np.int64)
-        t_hit, d_obst, t_obst = np.empty(e * a), np.empty(e * a), np.empty(e * a)
-        sweep_collisions(
-            p0,
-            p1f,
-            np.full(e * a, cfg.robot.radius_m),
-            q0,
-            q1,
-            np.full((e * a, n), cfg.crowd.radius_m),
-            active,
-            sim.segments,
-            sim.segment_offsets,
-            lay,
-            d_min,
-            hit,
-            t_hit,
-            d_obst,
-            t_obst,
-        )
-        col_h = hit >= 0  # reward() applies Eq. 2's precedence: pedestrian, obstacle, goal
-        col_o = d_obst < 0
-        goal = np.linalg.norm(p1f - np.repeat(state.robot_goal, a, 0), axis=1)
-        goal = goal < cfg.robot.goal_tolerance_m
-        steps = np.repeat(state.t + 1, a)
-        r = reward(steps, d_min, col_h, col_o, goal, cfg.reward, cfg.dt_s)
-        term = col_h | col_o | goal
-        if self.cfg.timeout_terminal:
-            term |= steps >= cfg.max_steps
-        self.last_obstacle_hit = col_o.reshape(e, a)
-        return r.reshape(e, a), term.reshape(e, a)
 
     @torch.inference_mode()
     def advance(self, state: WorldState, o: Observed) -> tuple[torch.Tensor, list | None]:
@@ -408,10 +421,13 @@ class HeroPolicy:
         h_in = self._entering(state)
         net = self.model.value
         feats = net.encode(o.current)
-        cand, p1 = self.candidates(state, o)
+        step = self.lookahead(sim, state, o)
+        cand = self.candidates(state, o, step)
         self.hidden, v = net.lookahead(o.current, cand, h_in, feats)
-        r, term = self.rewards(sim, state, o, p1)
-        q = r + self.gamma_step * np.where(term, 0.0, v.numpy().astype(np.float64))
+        q = step.reward + self.gamma_step * np.where(
+            step.terminal, 0.0, v.numpy().astype(np.float64)
+        )
+        self.last_obstacle_hit = step.outcome == OUTCOME_COLLISION_OBSTACLE
         if self.cfg.avoid_known_obstacles:
             q[self.last_obstacle_hit] = -np.inf
         return q
@@ -525,6 +541,7 @@ __all__ = [
     "HeroConfig",
     "HeroModel",
     "HeroPolicy",
+    "Lookahead",
     "Observed",
     "load_checkpoint",
     "save_checkpoint",

@@ -1,11 +1,11 @@
 """HERO-Sim world state and the pure, batched transition (paper sections 3, 4; DESIGN.md).
 
-Imports neither gymnasium nor torch: the env (:mod:`heronav.envs`) wraps it, and policies use
-the same functions for one-step lookahead.
+Imports neither gymnasium nor torch: the env (:mod:`heronav.envs`) wraps it, and every
+lookahead and search calls the same compiled transition (:mod:`heronav.sim.transition`).
 """
 
-from heronav.sim.actions import N_ACTIONS, action_table, continuous_to_params, robot_motion, speeds
-from heronav.sim.collision import sweep_collisions
+from heronav.sim.actions import N_ACTIONS, action_table, continuous_to_params, speeds
+from heronav.sim.collision import sweep_collisions, sweep_pedestrians, sweep_segments
 from heronav.sim.config import (
     ConfigError,
     CrowdConfig,
@@ -16,13 +16,26 @@ from heronav.sim.config import (
     ScenarioConfig,
     crowd_preset,
 )
-from heronav.sim.reward import discounted_return, reward
-from heronav.sim.state import OUTCOMES, WorldState
+from heronav.sim.state import (
+    OUTCOME_COLLISION_HUMAN,
+    OUTCOME_COLLISION_OBSTACLE,
+    OUTCOME_RUNNING,
+    OUTCOME_SUCCESS,
+    OUTCOME_TIMEOUT,
+    OUTCOMES,
+    WorldState,
+)
+from heronav.sim.transition import evaluate_actions, kernel_params, robot_motion, step_outcome
 from heronav.sim.world import Events, Simulator, layout_pool, pedestrian_futures
 
 __all__ = [
     "N_ACTIONS",
     "OUTCOMES",
+    "OUTCOME_COLLISION_HUMAN",
+    "OUTCOME_COLLISION_OBSTACLE",
+    "OUTCOME_RUNNING",
+    "OUTCOME_SUCCESS",
+    "OUTCOME_TIMEOUT",
     "ConfigError",
     "CrowdConfig",
     "EnvConfig",
@@ -36,11 +49,14 @@ __all__ = [
     "action_table",
     "continuous_to_params",
     "crowd_preset",
-    "discounted_return",
+    "evaluate_actions",
+    "kernel_params",
     "layout_pool",
     "pedestrian_futures",
-    "reward",
     "robot_motion",
     "speeds",
+    "step_outcome",
     "sweep_collisions",
+    "sweep_pedestrians",
+    "sweep_segments",
 ]

@@ -68,28 +68,3 @@ def continuous_to_params(
     out[..., 0] = (a[..., 0] + 1.0) * 0.5 * v_pref
     out[..., 1] = a[..., 1] * rotation_max_rad
     return out
-
-
-def robot_motion(
-    theta: np.ndarray, params: np.ndarray, kinematics: str
-) -> tuple[np.ndarray, np.ndarray]:
-    """Velocity and heading after an action (pure; used by the env and by lookahead alike).
-
-    Args:
-        theta: ``(...)`` current headings (rad).
-        params: ``(..., 2)`` action parameters (:func:`action_table` convention).
-        kinematics: ``"holonomic"`` or ``"unicycle"``.
-
-    Returns:
-        ``(velocity (..., 2), new heading (...))``. Holonomic: the heading turns to the velocity
-        (kept when stopped). Unicycle: the heading rotates first, then the robot moves along it.
-    """
-    params = np.asarray(params, dtype=np.float64)
-    theta = np.asarray(theta, dtype=np.float64)
-    if kinematics == "holonomic":
-        speed = np.hypot(params[..., 0], params[..., 1])
-        new_theta = np.where(speed > 1e-9, np.arctan2(params[..., 1], params[..., 0]), theta)
-        return params.copy(), new_theta
-    new_theta = np.mod(theta + params[..., 1] + np.pi, 2 * np.pi) - np.pi
-    vel = params[..., 0, None] * np.stack([np.cos(new_theta), np.sin(new_theta)], axis=-1)
-    return vel, new_theta

@@ -12,7 +12,9 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
-def _point_segment_sq(px, py, ax, ay, bx, by):
+def point_segment_sq(px, py, ax, ay, bx, by):
+    """Squared distance from ``p`` to segment ``ab`` and the parameter on ``ab`` of the closest
+    point."""
     dx, dy = bx - ax, by - ay
     ll = dx * dx + dy * dy
     t = 0.0
@@ -29,7 +31,7 @@ def _cross(ax, ay, bx, by):
 
 
 @njit(cache=True)
-def _segment_segment(ax, ay, bx, by, cx, cy, dx, dy):
+def segment_segment(ax, ay, bx, by, cx, cy, dx, dy):
     """Distance between segments ab and cd, and the parameter on ab of the closest point."""
     rx, ry = bx - ax, by - ay
     sx, sy = dx - cx, dy - cy
@@ -39,17 +41,80 @@ def _segment_segment(ax, ay, bx, by, cx, cy, dx, dy):
         u = _cross(cx - ax, cy - ay, rx, ry) / den
         if 0.0 <= t <= 1.0 and 0.0 <= u <= 1.0:
             return 0.0, t
-    best, tb = _point_segment_sq(cx, cy, ax, ay, bx, by)
-    d2, t2 = _point_segment_sq(dx, dy, ax, ay, bx, by)
+    best, tb = point_segment_sq(cx, cy, ax, ay, bx, by)
+    d2, t2 = point_segment_sq(dx, dy, ax, ay, bx, by)
     if d2 < best:
         best, tb = d2, t2
-    d3, _ = _point_segment_sq(ax, ay, cx, cy, dx, dy)
+    d3, _ = point_segment_sq(ax, ay, cx, cy, dx, dy)
     if d3 < best:
         best, tb = d3, 0.0
-    d4, _ = _point_segment_sq(bx, by, cx, cy, dx, dy)
+    d4, _ = point_segment_sq(bx, by, cx, cy, dx, dy)
     if d4 < best:
         best, tb = d4, 1.0
     return math.sqrt(best), tb
+
+
+@njit(cache=True)
+def sweep_pedestrians(p0x, p0y, p1x, p1y, robot_radius, q0, q1, human_radii, active):
+    """The robot's disc swept straight from ``p0`` to ``p1`` against the pedestrians' discs
+    swept from ``q0 (N, 2)`` to ``q1 (N, 2)`` over the same step (radii ``(N,)``, ``active
+    (N,)`` bool).
+
+    Returns ``(d_min, hit, t_hit)``: the smallest surface distance over the step (inf without
+    pedestrians), the pedestrian first touched (-1: none) and the fraction of the step at that
+    first contact (1.0 when none). The relative motion is linear, so the closest approach is
+    the distance from the origin to the segment of relative positions.
+    """
+    best = math.inf
+    first_t = 1.0
+    first_i = -1
+    for i in range(q0.shape[0]):
+        if not active[i]:
+            continue
+        r0x = q0[i, 0] - p0x
+        r0y = q0[i, 1] - p0y
+        r1x = q1[i, 0] - p1x
+        r1y = q1[i, 1] - p1y
+        rad = robot_radius + human_radii[i]
+        d2, _ = point_segment_sq(0.0, 0.0, r0x, r0y, r1x, r1y)
+        surf = math.sqrt(d2) - rad
+        if surf < best:
+            best = surf
+        if surf < 0.0:
+            # First contact time: |r0 + (r1 - r0) t| = rad, smallest root in [0, 1].
+            wx, wy = r1x - r0x, r1y - r0y
+            a = wx * wx + wy * wy
+            b = 2.0 * (r0x * wx + r0y * wy)
+            c = r0x * r0x + r0y * r0y - rad * rad
+            t = 0.0
+            if c > 0.0 and a > 0.0:
+                disc = max(b * b - 4.0 * a * c, 0.0)
+                t = min(1.0, max(0.0, (-b - math.sqrt(disc)) / (2.0 * a)))
+            if first_i < 0 or t < first_t:
+                first_t = t
+                first_i = i
+    return best, first_i, first_t
+
+
+@njit(cache=True)
+def sweep_segments(p0x, p0y, p1x, p1y, robot_radius, segs, lo, hi):
+    """The robot's disc swept straight from ``p0`` to ``p1`` against obstacle segments
+    ``segs[lo:hi]`` (``(S, 4)`` rows ``ax, ay, bx, by``).
+
+    Returns ``(d_obst, t_obst)``: the smallest distance between the path and a segment minus
+    the radius (negative: collision; inf without segments) and the fraction of the step at that
+    closest approach.
+    """
+    dob = math.inf
+    tob = 1.0
+    for s in range(lo, hi):
+        d, t = segment_segment(
+            p0x, p0y, p1x, p1y, segs[s, 0], segs[s, 1], segs[s, 2], segs[s, 3]
+        )  # fmt: skip
+        if d < dob:
+            dob = d
+            tob = t
+    return dob - robot_radius, tob
 
 
 @njit(cache=True)
@@ -70,7 +135,8 @@ def sweep_collisions(
     d_obst,
     t_obst,
 ):
-    """Swept-disc collision tests of one step for every env (outputs written in place).
+    """Swept-disc collision tests of one step for every env (outputs written in place):
+    :func:`sweep_pedestrians` and :func:`sweep_segments` per env.
 
     Args:
         p0, p1: ``(E, 2)`` robot position at the start and end of the step (straight motion).
@@ -88,60 +154,15 @@ def sweep_collisions(
             minus its radius (negative: collision).
         t_obst: out ``(E,)`` fraction of the step at the closest approach to that segment.
     """
-    n_env, n = q0.shape[0], q0.shape[1]
-    for e in range(n_env):
-        best = math.inf
-        first_t = 1.0
-        first_i = -1
-        for i in range(n):
-            if not active[e, i]:
-                continue
-            # Relative motion is linear: closest approach = origin to segment [r0, r1].
-            r0x = q0[e, i, 0] - p0[e, 0]
-            r0y = q0[e, i, 1] - p0[e, 1]
-            r1x = q1[e, i, 0] - p1[e, 0]
-            r1y = q1[e, i, 1] - p1[e, 1]
-            rad = robot_radius[e] + human_radii[e, i]
-            d2, _ = _point_segment_sq(0.0, 0.0, r0x, r0y, r1x, r1y)
-            surf = math.sqrt(d2) - rad
-            if surf < best:
-                best = surf
-            if surf < 0.0:
-                # First contact time: |r0 + (r1 - r0) t| = rad, smallest root in [0, 1].
-                wx, wy = r1x - r0x, r1y - r0y
-                a = wx * wx + wy * wy
-                b = 2.0 * (r0x * wx + r0y * wy)
-                c = r0x * r0x + r0y * r0y - rad * rad
-                t = 0.0
-                if c > 0.0 and a > 0.0:
-                    disc = max(b * b - 4.0 * a * c, 0.0)
-                    t = min(1.0, max(0.0, (-b - math.sqrt(disc)) / (2.0 * a)))
-                if first_i < 0 or t < first_t:
-                    first_t = t
-                    first_i = i
-        d_min[e] = best
-        hit_human[e] = first_i
-        t_human[e] = first_t
+    for e in range(q0.shape[0]):
+        p0x, p0y, p1x, p1y = p0[e, 0], p0[e, 1], p1[e, 0], p1[e, 1]
+        d_min[e], hit_human[e], t_human[e] = sweep_pedestrians(
+            p0x, p0y, p1x, p1y, robot_radius[e], q0[e], q1[e], human_radii[e], active[e]
+        )
         lay = env_layout[e]
-        dob = math.inf
-        tob = 1.0
-        if lay >= 0:
-            for s in range(seg_off[lay], seg_off[lay + 1]):
-                d, t = _segment_segment(
-                    p0[e, 0],
-                    p0[e, 1],
-                    p1[e, 0],
-                    p1[e, 1],
-                    segs[s, 0],
-                    segs[s, 1],
-                    segs[s, 2],
-                    segs[s, 3],
-                )
-                if d < dob:
-                    dob = d
-                    tob = t
-        d_obst[e] = dob - robot_radius[e]
-        t_obst[e] = tob
+        lo = seg_off[lay] if lay >= 0 else 0
+        hi = seg_off[lay + 1] if lay >= 0 else 0
+        d_obst[e], t_obst[e] = sweep_segments(p0x, p0y, p1x, p1y, robot_radius[e], segs, lo, hi)
 
 
 def pack_segments(segment_sets: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:

@@ -1,11 +1,20 @@
-"""The per-step work of the batched transition, fused into two compiled kernels (DESIGN.md
-"Performance design"): :func:`before_crowd` (robot motion, waypoint steering and the crowd's
-inputs) and :func:`after_crowd` (pedestrian update, swept collisions, history, arrivals,
-outcome and the reward of Eq. 2). The crowd core's compiled step runs between them.
+"""The one transition of HERO-Sim (paper sections 3, 4; DESIGN.md "Performance design").
 
-Both compute exactly what the numpy formulation in :mod:`heronav.sim.actions`,
-:mod:`heronav.sim.reward` and :func:`heronav.sim.collision.sweep_collisions` computes (same
-operations in the same order; ``tests/envs/test_envs_regression.py``).
+One definition, compiled, of each part of a robot step:
+
+* :func:`robot_motion`: the robot's velocity and heading after an action (holonomic or
+  unicycle, :mod:`heronav.sim.actions`);
+* swept collisions: :func:`heronav.sim.collision.sweep_pedestrians` and
+  :func:`heronav.sim.collision.sweep_segments`;
+* :func:`step_outcome`: the outcome precedence (pedestrian > obstacle > goal > timeout) and
+  the reward of Eq. 2.
+
+The env's step calls them through two fused kernels around the crowd core's compiled step,
+:func:`before_crowd` (robot motion, waypoint steering and the crowd's inputs) and
+:func:`after_crowd` (pedestrian update, collisions, history, arrivals, outcome and reward);
+the lookahead of every policy calls them through :func:`evaluate_actions` (all actions of all
+envs against predicted pedestrians) and the clairvoyant search
+(:mod:`heronav.policies.clairvoyant`) per candidate step.
 """
 
 from __future__ import annotations
@@ -15,8 +24,15 @@ import math
 import numpy as np
 from numba import njit
 
-from heronav.sim.collision import sweep_collisions
+from heronav.sim.collision import sweep_collisions, sweep_pedestrians, sweep_segments
 from heronav.sim.config import EnvConfig
+from heronav.sim.state import (
+    OUTCOME_COLLISION_HUMAN,
+    OUTCOME_COLLISION_OBSTACLE,
+    OUTCOME_RUNNING,
+    OUTCOME_SUCCESS,
+    OUTCOME_TIMEOUT,
+)
 
 # Layout of the float parameter vector of the kernels.
 P_DT, P_ARRIVAL, P_V_PREF, P_GOAL_TOL, P_MAX_STEPS = 0, 1, 2, 3, 4
@@ -51,6 +67,100 @@ def kernel_params(cfg: EnvConfig) -> np.ndarray:
     return p
 
 
+@njit(cache=True, inline="always")
+def robot_motion(unicycle, theta, a0, a1):
+    """Velocity and heading after action parameters ``(a0, a1)`` from heading ``theta``.
+
+    Holonomic: the velocity is ``(a0, a1)`` and the heading turns to it (kept when stopped).
+    Unicycle: ``(speed, rotation)``; the heading rotates first, then the robot moves along it.
+    Returns ``(vx, vy, new_theta)``; the robot moves straight by ``v dt`` over the step.
+    """
+    if unicycle:
+        th = (theta + a1 + math.pi) % (2 * math.pi) - math.pi
+        return a0 * math.cos(th), a0 * math.sin(th), th
+    th = math.atan2(a1, a0) if math.hypot(a0, a1) > 1e-9 else theta
+    return a0, a1, th
+
+
+@njit(cache=True, inline="always")
+def step_outcome(par, t_next, hit, d_obst, d_goal, d_min):
+    """Outcome code and reward of Eq. 2 of a step (``par``: :func:`kernel_params`).
+
+    ``t_next``: steps elapsed counting this one; ``hit``: the pedestrian first touched (-1:
+    none); ``d_obst``: path clearance to the obstacles (negative: collision); ``d_goal``: the
+    end position's distance to the goal; ``d_min``: the smallest surface distance to a
+    pedestrian over the step. Precedence: a pedestrian collision (``collision_human``), else an
+    obstacle collision (``collision_obstacle``), else the goal within ``goal_tolerance_m``
+    (``goal``), else alive: ``-time_penalty T`` (``T = t_next``, or 1 in ``constant`` mode) plus
+    ``alpha (d_min - d_dis) dt`` when ``d_min < d_dis``, with the timeout code once ``t_next``
+    reaches ``max_steps``.
+    """
+    if hit >= 0:
+        return OUTCOME_COLLISION_HUMAN, par[P_R_HUMAN]
+    if d_obst < 0.0:
+        return OUTCOME_COLLISION_OBSTACLE, par[P_R_OBST]
+    if d_goal < par[P_GOAL_TOL]:
+        return OUTCOME_SUCCESS, par[P_R_GOAL]
+    r = -par[P_TIME_PEN] * (float(t_next) if par[P_TIME_ELAPSED] != 0.0 else 1.0)
+    if d_min < par[P_DIS_D]:
+        r = r + par[P_DIS_W] * (d_min - par[P_DIS_D]) * par[P_DT]
+    return (OUTCOME_TIMEOUT if t_next >= par[P_MAX_STEPS] else OUTCOME_RUNNING), r
+
+
+@njit(cache=True)
+def evaluate_actions(
+    par,
+    table,
+    robot_pos,
+    robot_theta,
+    robot_goal,
+    t,
+    robot_r,
+    q0,
+    q1,
+    ped_r,
+    active,
+    segs,
+    seg_off,
+    layout,
+    p1,
+    vel,
+    theta,
+    reward,
+    outcome,
+):
+    """Every action of every env, one step ahead: the lookahead's transition (Eq. 1).
+
+    The robot of env ``e`` takes each action ``table[a]`` (``(A, 2)`` parameters) from its
+    current pose; the pedestrians move from ``q0`` to ``q1`` (``(E, N, 2)``, the predicted or
+    known positions; radii ``ped_r (E, N)``, ``active (E, N)``); ``robot_r (E,)``; the
+    obstacles are the env's layout segments. Writes the end position ``p1 (E, A, 2)``, the
+    velocity ``vel (E, A, 2)``, the heading ``theta (E, A)``, the reward ``reward (E, A)`` and
+    the outcome code ``outcome (E, A)`` of each action, exactly as the env's step computes
+    them for the same pedestrian motion.
+    """
+    dt = par[P_DT]
+    unicycle = par[P_UNICYCLE] != 0.0
+    for e in range(q0.shape[0]):
+        x0, y0 = robot_pos[e, 0], robot_pos[e, 1]
+        lay = layout[e]
+        lo = seg_off[lay] if lay >= 0 else 0
+        hi = seg_off[lay + 1] if lay >= 0 else 0
+        for a in range(table.shape[0]):
+            vx, vy, th = robot_motion(unicycle, robot_theta[e], table[a, 0], table[a, 1])
+            x1, y1 = x0 + vx * dt, y0 + vy * dt
+            d_min, hit, _ = sweep_pedestrians(
+                x0, y0, x1, y1, robot_r[e], q0[e], q1[e], ped_r[e], active[e]
+            )
+            d_obst, _ = sweep_segments(x0, y0, x1, y1, robot_r[e], segs, lo, hi)
+            gx, gy = x1 - robot_goal[e, 0], y1 - robot_goal[e, 1]
+            d_goal = math.sqrt(gx * gx + gy * gy)
+            outcome[e, a], reward[e, a] = step_outcome(par, t[e] + 1, hit, d_obst, d_goal, d_min)
+            p1[e, a, 0], p1[e, a, 1] = x1, y1
+            vel[e, a, 0], vel[e, a, 1] = vx, vy
+            theta[e, a] = th
+
+
 @njit(cache=True)
 def before_crowd(
     par,
@@ -71,8 +181,8 @@ def before_crowd(
 ):
     """Robot motion and the crowd's inputs, for every env.
 
-    Writes the robot's velocity ``vel``, heading ``theta`` and end position ``p1`` (as
-    :func:`~heronav.sim.actions.robot_motion`), advances the waypoint indices ``wp_i`` of the
+    Writes the robot's velocity ``vel``, heading ``theta`` and end position ``p1``
+    (:func:`robot_motion`), advances the waypoint indices ``wp_i`` of the
     pedestrians within ``arrival_m`` of an intermediate waypoint, and fills the crowd's live
     arrays: positions, velocities and steering targets (toward an intermediate waypoint pushed
     out along the ray to keep v_pref, else the goal itself).
@@ -83,13 +193,7 @@ def before_crowd(
     unicycle = par[P_UNICYCLE] != 0.0
     n_env, n = ped_pos.shape[0], ped_pos.shape[1]
     for e in range(n_env):
-        a0, a1 = action[e, 0], action[e, 1]
-        if unicycle:
-            th = (robot_theta[e] + a1 + math.pi) % (2 * math.pi) - math.pi
-            vx, vy = a0 * math.cos(th), a0 * math.sin(th)
-        else:
-            vx, vy = a0, a1
-            th = math.atan2(a1, a0) if math.hypot(a0, a1) > 1e-9 else robot_theta[e]
+        vx, vy, th = robot_motion(unicycle, robot_theta[e], action[e, 0], action[e, 1])
         vel[e, 0], vel[e, 1] = vx, vy
         theta[e] = th
         p1[e, 0] = robot_pos[e, 0] + vx * dt
@@ -150,9 +254,9 @@ def after_crowd(
     Swept collisions of the robot's straight move against the pedestrians (from ``ped_pos`` to
     ``crowd_pos``) and the layout's segments; the new pedestrian and robot state (inactive slots
     zero), ``t + 1``, the history shift; the dwell countdown at the goal and ``todo`` (True:
-    takes a new goal now); outcome codes, termination and the reward of Eq. 2 into the event
-    rows ``ev_f`` / ``ev_i`` / ``ev_b``; ``robot_r`` ``(E,)`` and ``ped_r`` ``(E, N)`` are the
-    collision radii. Returns the number of pedestrians taking a new goal.
+    takes a new goal now); outcome codes, termination and the reward (:func:`step_outcome`)
+    into the event rows ``ev_f`` / ``ev_i`` / ``ev_b``; ``robot_r`` ``(E,)`` and ``ped_r``
+    ``(E, N)`` are the collision radii. Returns the number of pedestrians taking a new goal.
     """
     dt = par[P_DT]
     n_env, n = ped_pos.shape[0], ped_pos.shape[1]
@@ -206,32 +310,17 @@ def after_crowd(
                     if new_goals and ped_dwell[e, i] <= 0.0:
                         todo[e, i] = True
                         n_todo += 1
-        # Outcome priority: pedestrian > obstacle > goal > timeout (docs/env.md).
-        col_h = ev_i[I_HIT, e] >= 0
-        col_o = ev_f[F_D_OBST, e] < 0.0 and not col_h
         gx, gy = p1[e, 0] - robot_goal[e, 0], p1[e, 1] - robot_goal[e, 1]
         d_goal = math.sqrt(gx * gx + gy * gy)
-        goal = d_goal < par[P_GOAL_TOL] and not col_h and not col_o
-        term = col_h or col_o or goal
-        trunc = t[e] >= par[P_MAX_STEPS] and not term
+        code, r = step_outcome(
+            par, t[e], ev_i[I_HIT, e], ev_f[F_D_OBST, e], d_goal, ev_f[F_D_MIN, e]
+        )  # fmt: skip
         ev_f[F_D_GOAL, e] = d_goal
-        ev_b[B_COL_H, e], ev_b[B_COL_O, e], ev_b[B_GOAL, e] = col_h, col_o, goal
-        ev_b[B_TERM, e], ev_b[B_TRUNC, e] = term, trunc
-        if col_h:
-            ev_i[I_OUTCOME, e] = 2
-            r = par[P_R_HUMAN]
-        elif col_o:
-            ev_i[I_OUTCOME, e] = 3
-            r = par[P_R_OBST]
-        elif goal:
-            ev_i[I_OUTCOME, e] = 1
-            r = par[P_R_GOAL]
-        else:
-            ev_i[I_OUTCOME, e] = 4 if trunc else 0
-            # Eq. 2 alive terms, as heronav.sim.reward.reward computes them.
-            r = -par[P_TIME_PEN] * (float(t[e]) if par[P_TIME_ELAPSED] != 0.0 else 1.0)
-            d = ev_f[F_D_MIN, e]
-            if d < par[P_DIS_D]:
-                r = r + par[P_DIS_W] * (d - par[P_DIS_D]) * dt
+        ev_i[I_OUTCOME, e] = code
+        ev_b[B_COL_H, e] = code == OUTCOME_COLLISION_HUMAN
+        ev_b[B_COL_O, e] = code == OUTCOME_COLLISION_OBSTACLE
+        ev_b[B_GOAL, e] = code == OUTCOME_SUCCESS
+        ev_b[B_TERM, e] = code != OUTCOME_RUNNING and code != OUTCOME_TIMEOUT
+        ev_b[B_TRUNC, e] = code == OUTCOME_TIMEOUT
         ev_f[F_REWARD, e] = r
     return n_todo
