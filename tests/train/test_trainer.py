@@ -9,9 +9,9 @@ import json
 import pytest
 import torch
 
-from heronav.bench.clairvoyant import ClairvoyantExpert
 from heronav.cli import main
 from heronav.policies import make_policy
+from heronav.policies.clairvoyant import ClairvoyantExpert
 from heronav.policies.lookahead import load_checkpoint
 from heronav.sim import EnvConfig, crowd_preset
 from heronav.sim.config import ConfigError

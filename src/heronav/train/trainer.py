@@ -31,9 +31,9 @@ import torch
 import torch.nn.functional as F
 
 from heronav.bench import evaluate, summarize
-from heronav.bench.clairvoyant import ClairvoyantExpert
 from heronav.bench.seeds import episode_seeds
 from heronav.policies import make_policy
+from heronav.policies.clairvoyant import ClairvoyantExpert
 from heronav.policies.lookahead import HeroModel, HeroPolicy, save_checkpoint
 from heronav.sim import OUTCOMES, Simulator, continuous_to_params
 from heronav.train.config import TrainConfig
