@@ -145,7 +145,7 @@ def _two_layouts() -> EnvConfig:
 
 def test_compiled_local_maps_equal_the_layouts_local_map():
     from heronav.envs import HeroNavVectorEnv as Venv
-    from heronav.envs.observations import local_maps
+    from heronav.envs.window_maps import local_maps
     from heronav.layouts import WALL, local_map
 
     venv = Venv(4, _two_layouts())
@@ -157,7 +157,7 @@ def test_compiled_local_maps_equal_the_layouts_local_map():
         for li in (0, 1):
             lay = venv.sim.layout(li)
             env_layout = np.array([li] * 7 + [-1])
-            blocks, grid = obs._grids(env_layout, window_m, cells)
+            blocks, grid = obs.windows.grids(env_layout, window_m, cells)
             for _ in range(10):  # inside, across the border and far outside the grid
                 pos = rng.uniform(-6.0, 13.0, (8, 2))
                 local_maps(blocks, grid, pos, env_layout, np.uint16(1 << WALL), out)

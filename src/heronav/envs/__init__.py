@@ -1,7 +1,7 @@
 """Gymnasium envs of HERO-Sim (paper sections 3, 4, 6.1): the single env, the native batched
-vector env, observations, ``info``, presets and rendering. Importing this module registers the
-ids of ``ENV_IDS`` (``HeroNav-v0`` and the named presets); ``gym.make("heronav.envs:HeroNav-v0")``
-imports it for you.
+vector env, observations (their window maps: ``window_maps.py``), ``info``, presets and
+rendering. Importing this module registers the ids of ``ENV_IDS`` (``HeroNav-v0`` and the named
+presets); ``gym.make("heronav.envs:HeroNav-v0")`` imports it for you.
 """
 
 import gymnasium as gym
