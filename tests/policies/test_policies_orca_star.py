@@ -11,7 +11,7 @@ from heronav.policies import GeodesicOrca, OrcaStar
 from heronav.policies.orca_star import PLANNER_HORIZON_OBST_S
 from heronav.sim import EnvConfig, Simulator, crowd_preset
 from heronav.sim.config import ConfigError
-from heronav.train.config import TrainConfig
+from heronav.train.config import PolicyTrainConfig
 
 
 def test_orca_star_goes_straight_to_the_goal_without_humans():
@@ -65,4 +65,4 @@ def test_obstacle_horizon_must_be_positive():
         with pytest.raises(ValueError, match="time_horizon_obst"):
             OrcaStar(time_horizon_obst=bad)
     with pytest.raises(ConfigError, match="time_horizon_obst"):
-        TrainConfig.from_dict({"il": {"time_horizon_obst": -1.0}})
+        PolicyTrainConfig.from_dict({"il": {"time_horizon_obst": -1.0}})

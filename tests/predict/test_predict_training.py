@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from heronav.predict.config import STGCNConfig, TrainConfig
+from heronav.predict.config import PredictorTrainConfig, STGCNConfig
 from heronav.predict.eth_ucy import load_split
 from heronav.predict.predictor import Predictor
 from heronav.predict.train import load_weights, train
@@ -24,7 +24,7 @@ def data():
 
 def test_tiny_training_lowers_loss_and_checkpoint_reloads(tmp_path, data):
     tr, va = data
-    cfg = TrainConfig(epochs=4, batch_windows=16, lr=3e-3, model=SMALL)
+    cfg = PredictorTrainConfig(epochs=4, batch_windows=16, lr=3e-3, model=SMALL)
     train(tr, va, cfg, tmp_path, progress=False)
     ck = torch.load(tmp_path / "last.pt", weights_only=True)
     hist = ck["history"]
@@ -38,7 +38,7 @@ def test_tiny_training_lowers_loss_and_checkpoint_reloads(tmp_path, data):
 
 def test_resume_equals_uninterrupted_run(tmp_path, data):
     tr, va = data
-    cfg = TrainConfig(epochs=3, batch_windows=16, model=SMALL)
+    cfg = PredictorTrainConfig(epochs=3, batch_windows=16, model=SMALL)
     train(tr, va, cfg, tmp_path / "full", progress=False)
     train(tr, va, cfg, tmp_path / "part", progress=False, stop_after=2)  # "interrupted"
     assert torch.load(tmp_path / "part" / "last.pt", weights_only=True)["epoch"] == 2
@@ -55,6 +55,8 @@ def test_resume_equals_uninterrupted_run(tmp_path, data):
 
 def test_changed_config_in_run_folder_raises(tmp_path, data):
     tr, va = data
-    train(tr, None, TrainConfig(epochs=1, model=SMALL), tmp_path, progress=False)
+    train(tr, None, PredictorTrainConfig(epochs=1, model=SMALL), tmp_path, progress=False)
     with pytest.raises(ValueError, match="different config"):
-        train(tr, None, TrainConfig(epochs=1, lr=0.1, model=SMALL), tmp_path, progress=False)
+        train(
+            tr, None, PredictorTrainConfig(epochs=1, lr=0.1, model=SMALL), tmp_path, progress=False
+        )

@@ -15,13 +15,13 @@ from heronav.policies.clairvoyant import ClairvoyantExpert
 from heronav.policies.lookahead import load_checkpoint
 from heronav.sim import EnvConfig, crowd_preset
 from heronav.sim.config import ConfigError
-from heronav.train.config import ILConfig, RLConfig, TrainConfig
+from heronav.train.config import ILConfig, PolicyTrainConfig, RLConfig
 from heronav.train.trainer import Trainer
 
 
-def _cfg(**rl) -> TrainConfig:
+def _cfg(**rl) -> PolicyTrainConfig:
     env = crowd_preset(3).replace(action="discrete", max_steps=20)
-    return TrainConfig(
+    return PolicyTrainConfig(
         env=env,
         il=ILConfig(episodes=8, updates=20),
         rl=RLConfig(
@@ -146,7 +146,9 @@ def test_train_and_eval_command_line(tmp_path, capsys):
 def test_clairvoyant_demonstrations_follow_their_plans(tmp_path):
     env = EnvConfig().replace(action="discrete", scenario={"split": "train", "max_layouts": 3})
     il = ILConfig(episodes=4, updates=5, expert="clairvoyant", time_horizon_obst=0.5)
-    cfg = TrainConfig(env=env, il=il, rl=RLConfig(episodes=4, n_env=4, buffer=2000), threads=1)
+    cfg = PolicyTrainConfig(
+        env=env, il=il, rl=RLConfig(episodes=4, n_env=4, buffer=2000), threads=1
+    )
     tr = Trainer(cfg, tmp_path)
     expert = ClairvoyantExpert(make_policy("planner", time_horizon_obst=0.5), threads=2)
     st = tr.collect(tr._seeds("il", 0, 4), epsilon=0.0, expert=expert)

@@ -23,9 +23,9 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from heronav.common.config import ConfigBase, bounded
 from heronav.policies.unet import UNet
 from heronav.predict.graph import edge_weights, normalize_adjacency
-from heronav.sim.config import ConfigBase, _f
 
 MIN_EDGE_DISTANCE_M: float = 0.1
 """Lower clamp of the distances in the social graph's inverse-distance weights."""
@@ -39,22 +39,22 @@ goal-frame heading (cos, sin)."""
 class HeroNetConfig(ConfigBase):
     """Sizes of the value network (section 5.2)."""
 
-    horizon: int = _f(4, 1)
+    horizon: int = bounded(4, 1)
     """Predicted future positions per pedestrian in its node (steps of the env)."""
-    social_width: int = _f(64, 4)
+    social_width: int = bounded(64, 4)
     """Width of the node embeddings and both GCN layers."""
     map_channel: bool = True
     """Use the map channel (Eq. 9); False leaves only the social channel (an ablation)."""
-    map_embed: int = _f(8, 1)
+    map_embed: int = bounded(8, 1)
     """The map and the target embedding are mixed to this many channels (1 x 1 convolution,
     a learned category embedding) before the UNet."""
     map_widths: tuple[int, ...] = (8, 16, 16)
     """UNet channels per level, finest first."""
-    map_reduce: int = _f(8, 1)
+    map_reduce: int = bounded(8, 1)
     """Each decoder level is reduced to this many channels (1 x 1 convolution) before sampling."""
-    sample_points: int = _f(5, 1)
+    sample_points: int = bounded(5, 1)
     """Map features are sampled on this many points per side around the pose."""
-    feature_width: int = _f(64, 4)
+    feature_width: int = bounded(64, 4)
     """Width of F_sa, F_mg, the fused features and the GRU."""
     recurrent: bool = True
     """Carry the GRU state along the episode (False: a fresh zero state at every step)."""
@@ -139,13 +139,13 @@ class MapChannel(nn.Module):
             decoder features are sampled.
     """
 
-    def __init__(self, cfg: HeroNetConfig, in_ch: int, window_m: float, sample_m: float) -> None:
+    def __init__(self, cfg: HeroNetConfig, in_ch: int, *, window_m: float, sample_m: float) -> None:
         super().__init__()
         self.window_m = float(window_m)
         self.sample_m = float(sample_m)
         self.goal_embed = nn.Conv2d(3, in_ch, 1)
         self.embed = nn.Sequential(nn.Conv2d(2 * in_ch, cfg.map_embed, 1), nn.ReLU(inplace=True))
-        self.unet = UNet(cfg.map_embed, cfg.map_widths)
+        self.unet = UNet(cfg.map_embed, widths=cfg.map_widths)
         g = cfg.sample_points
         u = (torch.arange(g, dtype=torch.float32) + 0.5) / g - 0.5
         self.register_buffer("grid_uv", torch.stack(torch.meshgrid(u, u, indexing="xy"), -1))
@@ -262,7 +262,9 @@ class HeroValueNet(nn.Module):
         self.cfg = cfg
         self.social = SocialChannel(cfg)
         use_map = cfg.map_channel and map_ch > 0
-        self.map = MapChannel(cfg, map_ch, window_m, sample_m) if use_map else None
+        self.map = (
+            MapChannel(cfg, map_ch, window_m=window_m, sample_m=sample_m) if use_map else None
+        )
         w = cfg.feature_width
         self.fuse = nn.Linear(2 * w if use_map else w, w)
         self.gru = nn.GRUCell(w, w)

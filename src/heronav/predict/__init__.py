@@ -7,6 +7,7 @@ Public API (imported lazily, so ``import heronav.predict`` does not import torch
   positions; ``sample(history, k, rng)`` draws ``[k, N, 12, 2]``. The default model ``"sim"``
   works at HERO-Sim's 0.25 s step; ``"eth"``, ..., ``"zara2"`` (ETH/UCY) at 0.4 s.
 - :class:`STGCN`, :class:`STGCNConfig` (``model.py``, ``config.py``): Eq. 5 GCN + Eq. 6 TCN.
+- :class:`PredictorTrainConfig` (``config.py``): the optimisation settings of :func:`train`.
 - :class:`TrajectoryWindows` (``windows.py``): the dataset interface (windows of obs/future).
 - :func:`load_split` (``eth_ucy.py``): ETH/UCY leave-one-scene-out splits.
 - :class:`SimDataConfig`, :func:`generate_sim` (``sim_dataset.py``): HERO-Sim simulated-crowd
@@ -25,7 +26,7 @@ _EXPORTS = {
     "Predictor": "heronav.predict.predictor",
     "STGCN": "heronav.predict.model",
     "STGCNConfig": "heronav.predict.config",
-    "TrainConfig": "heronav.predict.config",
+    "PredictorTrainConfig": "heronav.predict.config",
     "TrajectoryWindows": "heronav.predict.windows",
     "load_split": "heronav.predict.eth_ucy",
     "SimDataConfig": "heronav.predict.sim_dataset",

@@ -34,9 +34,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="eth_ucy: held-out scene or 'all' (one run each); sim: crowd, layouts or 'all' "
         "(one run on both)",
     )
-    t.add_argument("--epochs", type=int, default=None, help="override TrainConfig.epochs")
-    t.add_argument("--seed", type=int, default=None, help="override TrainConfig.seed")
-    t.add_argument("--config", default=None, help="YAML file of TrainConfig fields")
+    t.add_argument("--epochs", type=int, default=None, help="override PredictorTrainConfig.epochs")
+    t.add_argument("--seed", type=int, default=None, help="override PredictorTrainConfig.seed")
+    t.add_argument("--config", default=None, help="YAML file of PredictorTrainConfig fields")
     t.add_argument("--out", default=DEFAULT_RUNS, help="runs root; a run is OUT/DATASET/SCENE")
     t.add_argument(
         "--ship", action="store_true", help="copy each run's best.pt into the package weights"
@@ -71,7 +71,7 @@ def _fail(msg: str) -> int:
 def _train(args: argparse.Namespace) -> int:
     import yaml
 
-    from heronav.predict.config import TrainConfig
+    from heronav.predict.config import PredictorTrainConfig
     from heronav.predict.datasets import get_source, training_runs
     from heronav.predict.predictor import weights_dir
     from heronav.predict.train import train
@@ -84,7 +84,7 @@ def _train(args: argparse.Namespace) -> int:
             data["epochs"] = args.epochs
         if args.seed is not None:
             data["seed"] = args.seed
-        cfg = TrainConfig.from_dict(data or {})
+        cfg = PredictorTrainConfig.from_dict(data or {})
     except (ValueError, OSError) as exc:
         return _fail(str(exc))
     m = cfg.model

@@ -26,16 +26,17 @@ episode, spawned from it), so a split is identical on every run. Generated split
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, get_args
 
 import numpy as np
 
+from heronav.common.config import ConfigBase, ConfigError, bounded
+from heronav.common.files import atomic_file
 from heronav.predict.eth_ucy import windows_from_annotations
 from heronav.predict.windows import TrajectoryWindows
 
@@ -46,7 +47,9 @@ SPLIT_SEEDS: dict[str, int] = {"train": 50_001, "val": 50_002, "test": 50_003}
 """Fixed, distinct seeds of the three splits."""
 SCENE_KEYS: dict[str, int] = {"crowd": 1, "layouts": 2}
 """Second seed word per scene, so each scene's data does not depend on the other's."""
-CROWD_RULES: tuple[str, ...] = ("circle_crossing", "square_crossing")
+CrowdRule = Literal["circle_crossing", "square_crossing"]
+"""The type of :attr:`SimDataConfig.crowd_rules` items."""
+CROWD_RULES: tuple[str, ...] = get_args(CrowdRule)
 DT_S: float = 0.25
 """HERO-Sim's step, the default window step (what the policy feeds at every decision)."""
 GENERATOR_VERSION: int = 1
@@ -54,52 +57,38 @@ GENERATOR_VERSION: int = 1
 
 
 @dataclass(frozen=True)
-class SimDataConfig:
+class SimDataConfig(ConfigBase):
     """Size and protocol of the simulated-crowd dataset (defaults: the shipped ``sim`` model's)."""
 
     densities: tuple[int, ...] = (5, 10, 20)
-    """Crowd sizes; every setting is generated at each."""
-    crowd_rules: tuple[str, ...] = CROWD_RULES
-    """``crowd`` setting: CrowdNav generators used (each at every density)."""
+    """Crowd sizes (each >= 1, at least one); every setting is generated at each."""
+    crowd_rules: tuple[CrowdRule, ...] = CROWD_RULES
+    """``crowd`` setting: CrowdNav generators used (at least one; each at every density)."""
     episodes: tuple[int, int, int] = (40, 10, 10)
-    """Episodes per (setting or rule, density) group for train, val, test."""
-    episode_steps: int = 80
+    """Episodes (each >= 0) per (setting or rule, density) group for train, val, test."""
+    episode_steps: int = bounded(80, 1)
     """Simulator steps per episode (0.25 s each: 20 s)."""
-    stride: int = 2
+    stride: int = bounded(2, 1)
     """Steps between consecutive window starts of an episode (the ETH/UCY protocol uses 1)."""
     dt_s: float = DT_S
-    """Window step (s); other than the simulator's 0.25 s, tracks are linearly resampled."""
-    batch_envs: int = 16
+    """Window step (s, > 0); other than the simulator's 0.25 s, tracks are linearly resampled."""
+    batch_envs: int = bounded(16, 1)
     """Episodes simulated together in one batched :class:`heronav.sim.Simulator`."""
-    min_peds: int = 2
+    min_peds: int = bounded(2, 1)
     """A window is kept with at least this many pedestrians present throughout (ETH/UCY: 2)."""
 
-    def __post_init__(self) -> None:
-        if not self.densities or any(int(n) < 1 for n in self.densities):
-            raise ValueError(f"SimDataConfig.densities: {self.densities}, expected ints >= 1")
-        bad = [r for r in self.crowd_rules if r not in CROWD_RULES]
-        if bad or not self.crowd_rules:
-            raise ValueError(
-                f"SimDataConfig.crowd_rules: {self.crowd_rules}, expected some of {CROWD_RULES}"
-            )
-        if len(self.episodes) != 3 or any(int(e) < 0 for e in self.episodes):
-            raise ValueError(
+    def _validate(self) -> None:
+        if not self.densities or any(n < 1 for n in self.densities):
+            raise ConfigError(f"SimDataConfig.densities: {self.densities}, expected ints >= 1")
+        if not self.crowd_rules:
+            raise ConfigError(f"SimDataConfig.crowd_rules: empty, expected some of {CROWD_RULES}")
+        if len(self.episodes) != 3 or any(e < 0 for e in self.episodes):
+            raise ConfigError(
                 f"SimDataConfig.episodes: {self.episodes}, expected 3 counts >= 0 "
                 "(train, val, test)"
             )
-        for name in ("episode_steps", "stride", "batch_envs", "min_peds"):
-            if int(getattr(self, name)) < 1:
-                raise ValueError(f"SimDataConfig.{name}: {getattr(self, name)}, expected >= 1")
         if not self.dt_s > 0:
-            raise ValueError(f"SimDataConfig.dt_s: {self.dt_s}, expected > 0")
-        object.__setattr__(self, "densities", tuple(int(n) for n in self.densities))
-        object.__setattr__(self, "crowd_rules", tuple(self.crowd_rules))
-        object.__setattr__(self, "episodes", tuple(int(e) for e in self.episodes))
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain dict (JSON friendly)."""
-        d = dataclasses.asdict(self)
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
+            raise ConfigError(f"SimDataConfig.dt_s: {self.dt_s}, expected > 0")
 
     def key(self, scene: str, split: str, obs_len: int, pred_len: int) -> str:
         """Cache key of one generated split."""
@@ -331,8 +320,6 @@ def load_split(
             return TrajectoryWindows(z["obs"], z["future"], z["offsets"], name)
     data = generate(scene, split, split_rng(scene, split), cfg, obs_len=obs_len, pred_len=pred_len)
     if cache:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
-        np.savez(tmp, obs=data.obs, future=data.future, offsets=data.offsets)
-        os.replace(tmp, path)
+        with atomic_file(path) as f:
+            np.savez(f, obs=data.obs, future=data.future, offsets=data.offsets)
     return data

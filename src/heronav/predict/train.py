@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -19,7 +17,9 @@ import numpy as np
 import torch
 import yaml
 
-from heronav.predict.config import STGCNConfig, TrainConfig
+from heronav.common.checkpoints import load_torch, save_torch
+from heronav.common.files import write_atomic
+from heronav.predict.config import PredictorTrainConfig, STGCNConfig
 from heronav.predict.evaluate import evaluate, target_displacements
 from heronav.predict.gaussian import bivariate_nll
 from heronav.predict.model import STGCN
@@ -31,26 +31,12 @@ from heronav.predict.windows import (
     scale_batch,
 )
 
-
-def atomic_save(obj: Any, path: str | Path) -> None:
-    """``torch.save`` to a temporary file in the same folder, then ``os.replace`` it."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            torch.save(obj, f)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def _atomic_text(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+atomic_save = save_torch
+"""Deprecated alias of :func:`heronav.common.checkpoints.save_torch`, kept while
+``heronav.policies.lookahead`` imports it from here."""
+_atomic_text = write_atomic
+"""Deprecated alias of :func:`heronav.common.files.write_atomic`, kept while
+``benchmarks/clairvoyant.py`` imports it from here."""
 
 
 def nll_loss(
@@ -63,7 +49,7 @@ def nll_loss(
     return (nll * m).sum() / m.sum().clamp_min(1.0)
 
 
-def lr_at(cfg: TrainConfig, epoch: int) -> float:
+def lr_at(cfg: PredictorTrainConfig, epoch: int) -> float:
     """Cosine schedule from ``lr`` to ``lr * lr_final_ratio`` over ``epochs``."""
     r = cfg.lr_final_ratio
     frac = epoch / max(cfg.epochs - 1, 1)
@@ -72,7 +58,7 @@ def lr_at(cfg: TrainConfig, epoch: int) -> float:
 
 def save_weights(model: STGCN, path: str | Path, meta: dict[str, Any] | None = None) -> None:
     """Write the shippable file: ``{"config": dict, "state_dict": ..., "meta": dict}``."""
-    atomic_save(
+    save_torch(
         {"config": model.config.to_dict(), "state_dict": model.state_dict(), "meta": meta or {}},
         path,
     )
@@ -80,13 +66,13 @@ def save_weights(model: STGCN, path: str | Path, meta: dict[str, Any] | None = N
 
 def load_meta(path: str | Path) -> dict[str, Any]:
     """The ``meta`` dict of a weights file (dataset, test scene, ``dt_s``, epoch, scores)."""
-    blob = torch.load(path, map_location="cpu", weights_only=True)
+    blob = load_torch(path)
     return dict(blob.get("meta", {}))
 
 
 def load_weights(path: str | Path) -> STGCN:
     """Load a file written by :func:`save_weights` (with ``weights_only=True``)."""
-    blob = torch.load(path, map_location="cpu", weights_only=True)
+    blob = load_torch(path, keys=("config", "state_dict"))
     model = STGCN(STGCNConfig.from_dict(blob["config"]))
     model.load_state_dict(blob["state_dict"])
     model.eval()
@@ -96,7 +82,7 @@ def load_weights(path: str | Path) -> STGCN:
 def train(
     train_data: TrajectoryWindows,
     val_data: TrajectoryWindows | None,
-    config: TrainConfig,
+    config: PredictorTrainConfig,
     out_dir: str | Path,
     *,
     progress: bool = True,
@@ -121,13 +107,13 @@ def train(
     torch.set_num_threads(config.num_threads)
     cfg_path = out / "config.yaml"
     if cfg_path.exists():
-        saved = TrainConfig.from_dict(yaml.safe_load(cfg_path.read_text()))
+        saved = PredictorTrainConfig.from_dict(yaml.safe_load(cfg_path.read_text()))
         if saved != config:  # fields added since the run started take their defaults
             raise ValueError(
                 f"{cfg_path}: the run folder holds a different config; use a new --out folder"
             )
     else:
-        _atomic_text(cfg_path, yaml.safe_dump(config.to_dict(), sort_keys=False))
+        write_atomic(cfg_path, yaml.safe_dump(config.to_dict(), sort_keys=False))
 
     torch.manual_seed(config.seed)
     rng = np.random.default_rng(config.seed)
@@ -136,14 +122,14 @@ def train(
     start, best, history = 0, math.inf, []
     last_path = out / "last.pt"
     if last_path.exists():
-        ck = torch.load(last_path, map_location="cpu", weights_only=True)
+        ck = load_torch(last_path)
         model.load_state_dict(ck["model"])
         opt.load_state_dict(ck["optimizer"])
         start, best, history = ck["epoch"], ck["best"], ck["history"]
         torch.set_rng_state(ck["torch_rng"])
         rng.bit_generator.state = ck["numpy_rng"]
     # the log is rebuilt from the checkpoint, so an epoch logged after the last save is dropped
-    _atomic_text(out / "log.jsonl", "".join(json.dumps(r) + "\n" for r in history))
+    write_atomic(out / "log.jsonl", "".join(json.dumps(r) + "\n" for r in history))
 
     log = (out / "log.jsonl").open("a")
     end = config.epochs if stop_after is None else min(config.epochs, start + stop_after)
@@ -188,7 +174,7 @@ def train(
         history.append(rec)
         log.write(json.dumps(rec) + "\n")
         log.flush()
-        atomic_save(
+        save_torch(
             {
                 "model": model.state_dict(),
                 "optimizer": opt.state_dict(),

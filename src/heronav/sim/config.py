@@ -1,174 +1,49 @@
 """Typed, validated, YAML round-trip configs of HERO-Sim (DESIGN.md; paper sections 3, 4, 6.1).
 
-Every config is a frozen dataclass with a docstring per field. ``from_dict`` rejects unknown keys
-and wrong values with a message naming the key and what is allowed; ``to_yaml``/``from_yaml``
-round-trip exactly. The defaults are the paper's settings.
+Every config is a frozen dataclass on :class:`heronav.common.config.ConfigBase`, with a docstring
+per field. ``from_dict`` rejects unknown keys and wrong values with a message naming the key and
+what is allowed; ``to_yaml``/``from_yaml`` round-trip exactly. The defaults are the paper's
+settings.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
-import types
-import typing
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Literal, get_args, get_origin
+from typing import Literal
 
-import yaml
+from heronav.common.config import ConfigBase, ConfigError, bounded
 
+_f = bounded
+"""Deprecated alias of :func:`heronav.common.config.bounded`, kept while
+``heronav.policies.lookahead`` imports it from here."""
 
-class ConfigError(ValueError):
-    """A config key or value is not allowed; the message names the key and the allowed values."""
-
-
-def _check_value(owner: str, name: str, tp: Any, value: Any) -> Any:
-    """Validate ``value`` against the annotation ``tp``; returns it converted (lists -> tuples)."""
-    key = f"{owner}.{name}"
-    origin = get_origin(tp)
-    if origin is Literal:
-        allowed = get_args(tp)
-        if value not in allowed:
-            raise ConfigError(f"{key}: {value!r} is not one of {list(allowed)}")
-        return value
-    if origin in (typing.Union, types.UnionType):
-        args = get_args(tp)
-        if value is None and type(None) in args:
-            return None
-        errors = []
-        for a in args:
-            if a is type(None):
-                continue
-            try:
-                return _check_value(owner, name, a, value)
-            except ConfigError as exc:
-                errors.append(str(exc))
-        raise ConfigError(errors[0] if errors else f"{key}: {value!r} not allowed")
-    if origin is tuple:
-        if not isinstance(value, list | tuple):
-            raise ConfigError(f"{key}: expected a list, got {value!r}")
-        (item,) = get_args(tp)[:1]
-        return tuple(_check_value(owner, name, item, v) for v in value)
-    if tp is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{key}: expected true or false, got {value!r}")
-        return value
-    if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{key}: expected an integer, got {value!r}")
-        return value
-    if tp is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConfigError(f"{key}: expected a number, got {value!r}")
-        if not math.isfinite(float(value)):
-            raise ConfigError(f"{key}: expected a finite number, got {value!r}")
-        return float(value)
-    if tp is str:
-        if not isinstance(value, str):
-            raise ConfigError(f"{key}: expected a string, got {value!r}")
-        return value
-    if dataclasses.is_dataclass(tp):
-        if isinstance(value, tp):
-            return value
-        if not isinstance(value, dict):
-            raise ConfigError(f"{key}: expected a mapping of {tp.__name__} fields")
-        return tp.from_dict(value)
-    return value
-
-
-class ConfigBase:
-    """Mixin: dict/YAML round-trip and validation for frozen config dataclasses."""
-
-    def __post_init__(self) -> None:
-        hints = typing.get_type_hints(type(self))
-        for f in dataclasses.fields(self):  # type: ignore[arg-type]
-            value = _check_value(type(self).__name__, f.name, hints[f.name], getattr(self, f.name))
-            object.__setattr__(self, f.name, value)
-            bounds = f.metadata.get("bounds")
-            if bounds is not None and value is not None:
-                lo, hi = bounds
-                if not (lo <= value <= hi):
-                    raise ConfigError(
-                        f"{type(self).__name__}.{f.name}: {value!r} outside [{lo}, {hi}]"
-                    )
-        self._validate()
-
-    def _validate(self) -> None:
-        """Cross-field checks (override)."""
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain nested dict of primitives (tuples become lists)."""
-        out: dict[str, Any] = {}
-        for f in dataclasses.fields(self):  # type: ignore[arg-type]
-            v = getattr(self, f.name)
-            if isinstance(v, ConfigBase):
-                v = v.to_dict()
-            elif isinstance(v, tuple):
-                v = list(v)
-            out[f.name] = v
-        return out
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any] | None) -> Any:
-        """Build from a (partial) dict; unknown keys raise :class:`ConfigError`."""
-        data = dict(data or {})
-        names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
-        unknown = sorted(set(data) - set(names))
-        if unknown:
-            raise ConfigError(f"{cls.__name__}: unknown key(s) {unknown}; allowed keys: {names}")
-        return cls(**data)
-
-    def replace(self, **changes: Any) -> Any:
-        """A copy with ``changes`` (nested configs may be given as dicts of their changes)."""
-        kw: dict[str, Any] = {}
-        for k, v in changes.items():
-            cur = getattr(self, k, None)
-            if isinstance(cur, ConfigBase) and isinstance(v, dict):
-                v = type(cur).from_dict({**cur.to_dict(), **v})
-            kw[k] = v
-        return type(self).from_dict({**self.to_dict(), **{k: _plain(v) for k, v in kw.items()}})
-
-    def to_yaml(self, path: str | Path | None = None) -> str:
-        """The config as YAML text; also written to ``path`` when given."""
-        text = yaml.safe_dump(self.to_dict(), sort_keys=False)
-        if path is not None:
-            Path(path).parent.mkdir(parents=True, exist_ok=True)
-            Path(path).write_text(text)
-        return text
-
-    @classmethod
-    def from_yaml(cls, path_or_text: str | Path) -> Any:
-        """Load from a YAML file path or YAML text."""
-        p = Path(path_or_text) if not str(path_or_text).lstrip().startswith("{") else None
-        if p is not None and "\n" not in str(path_or_text) and p.exists():
-            text = p.read_text()
-        else:
-            text = str(path_or_text)
-        return cls.from_dict(yaml.safe_load(text) or {})
-
-
-def _plain(v: Any) -> Any:
-    return v.to_dict() if isinstance(v, ConfigBase) else v
-
-
-def _f(default: Any, lo: float | None = None, hi: float | None = None) -> Any:
-    md = {} if lo is None else {"bounds": (lo, math.inf if hi is None else hi)}
-    return field(default=default, metadata=md)
+__all__ = [
+    "ConfigBase",
+    "ConfigError",
+    "CrowdConfig",
+    "EnvConfig",
+    "ObservationConfig",
+    "RewardConfig",
+    "RobotConfig",
+    "ScenarioConfig",
+    "crowd_preset",
+]
 
 
 @dataclass(frozen=True)
 class RobotConfig(ConfigBase):
     """The robot (paper sections 3, 6.1; DESIGN.md "Robot, actions, observations")."""
 
-    radius_m: float = _f(0.3, 1e-3)
+    radius_m: float = bounded(0.3, 1e-3)
     """Body radius rho (m), collision geometry."""
-    v_pref: float = _f(1.0, 1e-3)
+    v_pref: float = bounded(1.0, 1e-3)
     """Maximum (preferred) speed v_p (m/s)."""
     kinematics: Literal["holonomic", "unicycle"] = "holonomic"
     """Holonomic: the action is a velocity. Unicycle: a speed and a rotation of the heading."""
-    rotation_max_rad: float = _f(math.pi / 4, 1e-3, math.pi)
+    rotation_max_rad: float = bounded(math.pi / 4, 1e-3, math.pi)
     """Unicycle only: the largest heading change per step (CrowdNav: pi/4)."""
-    goal_tolerance_m: float = _f(0.3, 0.0)
+    goal_tolerance_m: float = bounded(0.3, 0.0)
     """Success when the robot centre ends a step this close to the goal (CrowdNav: the radius)."""
 
 
@@ -182,18 +57,18 @@ class RewardConfig(ConfigBase):
     """Reward for a collision with a pedestrian."""
     collision_obstacle: float = -0.25
     """Reward for a collision with an obstacle."""
-    time_penalty: float = _f(0.005, 0.0)
+    time_penalty: float = bounded(0.005, 0.0)
     """Per-step penalty factor: ``-time_penalty * T`` while alive, T = steps elapsed (1, 2, ...)."""
     time_penalty_mode: Literal["elapsed", "constant"] = "elapsed"
     """``elapsed``: the alive term is ``-time_penalty * T`` at every step (Eq. 2 as written,
     DESIGN.md); ``constant``: ``-time_penalty`` at every step, so ``-time_penalty * T`` is what
     ``T`` steps cost in all (docs/decisions.md "Time penalty": under ``elapsed`` an early
     collision is worth more than a late success, and RL learns to collide)."""
-    discomfort_weight: float = _f(1.0, 0.0)
+    discomfort_weight: float = bounded(1.0, 0.0)
     """alpha of the discomfort term ``alpha (d_min - d_dis) dt``."""
-    discomfort_dist_m: float = _f(0.5, 0.0)
+    discomfort_dist_m: float = bounded(0.5, 0.0)
     """d_dis: surface distance to the nearest pedestrian below which the robot is penalised."""
-    gamma: float = _f(0.9, 0.0, 1.0)
+    gamma: float = bounded(0.9, 0.0, 1.0)
     """Discount factor, applied as ``gamma ** (t dt v_p)`` (CrowdNav's convention)."""
 
 
@@ -201,11 +76,11 @@ class RewardConfig(ConfigBase):
 class CrowdConfig(ConfigBase):
     """Pedestrians (section 4.3; DESIGN.md "HERO-Sim")."""
 
-    radius_m: float = _f(0.3, 1e-3)
+    radius_m: float = bounded(0.3, 1e-3)
     """Body radius (m), collision geometry."""
-    orca_safety_m: float = _f(0.01, 0.0)
+    orca_safety_m: float = bounded(0.01, 0.0)
     """Added to every radius in the ORCA solve (CrowdNav's +0.01)."""
-    v_pref: float = _f(1.0, 0.0)
+    v_pref: float = bounded(1.0, 0.0)
     """Preferred and maximum speed (m/s)."""
     nash: bool = True
     """Nash split of avoidance effort (Eq. 3-4) from persistent personalities; False: ORCA 0.5."""
@@ -213,9 +88,9 @@ class CrowdConfig(ConfigBase):
     """Personalities depend on this seed, the layout name and the pedestrian slot only."""
     new_goal_on_arrival: bool = True
     """Take a new goal on arrival (after the dwell); False: stay at the goal (CrowdNav)."""
-    arrival_m: float = _f(0.3, 0.0)
+    arrival_m: float = bounded(0.3, 0.0)
     """A pedestrian has arrived when this close to its goal (or a waypoint, then turns)."""
-    attractor_prob: float = _f(0.5, 0.0, 1.0)
+    attractor_prob: float = bounded(0.5, 0.0, 1.0)
     """Layouts: the probability that a new goal is a semantic attractor (with a dwell time)."""
     contact_guard: bool = True
     """Use the crowd core's contact guard (docs/decisions.md)."""
@@ -229,34 +104,34 @@ class ScenarioConfig(ConfigBase):
     """``crowd``: open space, CrowdNav generators; ``crowd+env``: a furnished layout."""
     crowd_rule: Literal["circle_crossing", "square_crossing"] = "circle_crossing"
     """``crowd`` only: CrowdNav's human generator."""
-    n_humans: int = _f(10, 0)
+    n_humans: int = bounded(10, 0)
     """Number of pedestrians (the crowd size is adjustable, section 4.1)."""
-    humans_per_m2: float = _f(0.2, 0.0)
+    humans_per_m2: float = bounded(0.2, 0.0)
     """``crowd+env``: at most this many pedestrians per m² of the layout's traversable floor
     (``min(n_humans, round(humans_per_m2 * free_area_m2))``), so a small apartment is not
     packed with the crowd of a house; 0: exactly ``n_humans`` (as many as fit). An explicit
     per-episode size (``reset_env(n_humans=...)``, ``options["n_humans"]``) is not capped.
     0.2 puts ORCA* on the paper's Table 1 SR (DESIGN.md "Benchmark protocol"; docs/env.md
     "Calibration")."""
-    max_humans: int = _f(20, 1)
+    max_humans: int = bounded(20, 1)
     """Padding of the pedestrian arrays (fixed observation shapes); n_humans <= max_humans."""
-    circle_radius_m: float = _f(4.0, 0.1)
+    circle_radius_m: float = bounded(4.0, 0.1)
     """``crowd``: circle radius; the robot goes from (0, -r) to (0, r)."""
-    square_width_m: float = _f(10.0, 0.1)
+    square_width_m: float = bounded(10.0, 0.1)
     """``crowd``: square_crossing side."""
     layouts: tuple[str, ...] = ("procthor/house_100",)
     """``crowd+env``: explicit layout names; used when ``split`` is empty."""
     split: Literal["", "train", "val", "test"] = ""
     """``crowd+env``: take the layouts of this split instead of ``layouts``."""
-    max_layouts: int = _f(0, 0)
+    max_layouts: int = bounded(0, 0)
     """With ``split``: use only the first this many layouts of the split (0: all)."""
-    min_geodesic_m: float = _f(2.0, 0.0)
+    min_geodesic_m: float = bounded(2.0, 0.0)
     """``crowd+env``: minimum geodesic start-goal distance."""
-    max_geodesic_m: float = _f(8.0, 0.0)
+    max_geodesic_m: float = bounded(8.0, 0.0)
     """``crowd+env``: maximum geodesic start-goal distance (50 steps at 1 m/s cover 12.5 m)."""
-    clearance_m: float = _f(0.35, 0.0)
+    clearance_m: float = bounded(0.35, 0.0)
     """``crowd+env``: robot start and goal clearance from obstacles."""
-    spawn_separation_m: float = _f(0.2, 0.0)
+    spawn_separation_m: float = bounded(0.2, 0.0)
     """Minimum surface gap between any two agents' start positions (and goals, CrowdNav)."""
 
     def _validate(self) -> None:
@@ -274,15 +149,15 @@ class ScenarioConfig(ConfigBase):
 class ObservationConfig(ConfigBase):
     """Observation options (DESIGN.md "Robot, actions, observations"; section 3)."""
 
-    history: int = _f(8, 0)
+    history: int = bounded(8, 0)
     """lambda: past positions kept per pedestrian (the leaf holds lambda + 1 positions)."""
     velocities: bool = False
     """Add ground-truth pedestrian velocities (for velocity-based baselines)."""
     local_map: bool = True
     """Add the agent-centric semantic local map (C x M x M uint8)."""
-    map_cells: int = _f(64, 1)
+    map_cells: int = bounded(64, 1)
     """M: local map side in cells (6.4 m / M per cell)."""
-    window_m: float = _f(6.4, 0.1)
+    window_m: float = bounded(6.4, 0.1)
     """Side of the square window: local map extent and pedestrian visibility."""
     cumulative_map: bool = False
     """Add the -g variant's cumulative map of everything observed this episode."""
@@ -294,9 +169,9 @@ class ObservationConfig(ConfigBase):
 class EnvConfig(ConfigBase):
     """Everything that defines a HERO-Sim env (one source of truth, saved beside results)."""
 
-    dt_s: float = _f(0.25, 1e-3)
+    dt_s: float = bounded(0.25, 1e-3)
     """Time step (s)."""
-    max_steps: int = _f(50, 1)
+    max_steps: int = bounded(50, 1)
     """Truncation after this many steps (section 6.1: timeout > 50 steps is a failure)."""
     action: Literal["discrete", "continuous"] = "discrete"
     """Discrete: 25 headings x 5 speeds + stop (126); continuous: a velocity in [-1, 1]^2 v_p."""
@@ -310,7 +185,7 @@ class EnvConfig(ConfigBase):
     """Episode generation."""
     observation: ObservationConfig = field(default_factory=ObservationConfig)
     """Observation options."""
-    personal_space_m: float = _f(0.2, 0.0)
+    personal_space_m: float = bounded(0.2, 0.0)
     """Metrics: a surface distance below this is a personal-space intrusion (CrowdNav's 0.2)."""
 
 

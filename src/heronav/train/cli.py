@@ -13,9 +13,9 @@ from pathlib import Path
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``train`` parser."""
     p = subparsers.add_parser("train", help="train the HERO policy (imitation, then RL)")
-    p.add_argument("--config", required=True, help="TrainConfig YAML (configs/hero-*.yaml)")
+    p.add_argument("--config", required=True, help="PolicyTrainConfig YAML (configs/hero-*.yaml)")
     p.add_argument("--out", default=None, help="run directory (default runs/hero/<config name>)")
-    p.add_argument("--seed", type=int, default=None, help="override TrainConfig.seed")
+    p.add_argument("--seed", type=int, default=None, help="override PolicyTrainConfig.seed")
     p.add_argument("--resume", action="store_true", help="continue from OUT/resume")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run_train)
@@ -23,13 +23,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run_train(args: argparse.Namespace) -> int:
     """Train; print the last validation summary as JSON."""
-    from heronav.train.config import TrainConfig
+    from heronav.train.config import PolicyTrainConfig
     from heronav.train.trainer import Trainer
 
     path = Path(args.config)
     if not path.is_file():
         raise SystemExit(f"heronav train: --config {path} does not exist")
-    cfg = TrainConfig.from_yaml(path)
+    cfg = PolicyTrainConfig.from_yaml(path)
     if args.seed is not None:
         cfg = cfg.replace(seed=args.seed)
     out = Path(args.out) if args.out else Path("runs/hero") / f"{path.stem}-s{cfg.seed}"

@@ -5,8 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
+from heronav.common.config import ConfigBase, ConfigError, bounded
 from heronav.policies.lookahead import HeroConfig
-from heronav.sim.config import ConfigBase, ConfigError, EnvConfig, _f
+from heronav.sim.config import EnvConfig
 
 
 @dataclass(frozen=True)
@@ -14,26 +15,26 @@ class ILConfig(ConfigBase):
     """Imitation warm start: fit the value to the discounted returns of expert episodes
     (CrowdNav's imitation learning)."""
 
-    episodes: int = _f(1000, 0)
+    episodes: int = bounded(1000, 0)
     """Expert demonstrations (0: no warm start)."""
     expert: Literal["auto", "orca", "planner", "clairvoyant"] = "auto"
     """``orca`` (ORCA*, open crowds), ``planner`` (geodesic waypoints + ORCA, layouts),
     ``clairvoyant`` (plans made knowing the crowd's future, :mod:`heronav.bench.clairvoyant`;
     layouts, holonomic; the planner where none is found); ``auto`` picks by scenario."""
-    plan_threads: int = _f(1, 1)
+    plan_threads: int = bounded(1, 1)
     """Threads planning the ``clairvoyant`` expert's episodes."""
-    responsibility: float = _f(1.0, 0.0, 1.0)
+    responsibility: float = bounded(1.0, 0.0, 1.0)
     """The expert's ORCA share toward pedestrians (1: ORCA*, they ignore the robot; 0.5:
     CrowdNav's ORCA robot)."""
-    time_horizon_obst: float | None = _f(None, 1e-3)
+    time_horizon_obst: float | None = bounded(None, 1e-3)
     """The expert's obstacle horizon (s) in its ORCA solve; None: the pedestrians' (5 s),
     which the shipped models' demonstrations used (docs/env.md "An honest planner")."""
     successful_only: bool = False
     """Fit the value to the returns of the demonstrations that reached the goal only
     (docs/decisions.md "Imitation"); all of them stay in the replay memory for RL."""
-    updates: int = _f(2000, 0)
+    updates: int = bounded(2000, 0)
     """Gradient steps on the demonstrations."""
-    lr: float = _f(1e-3, 0.0)
+    lr: float = bounded(1e-3, 0.0)
     """Adam learning rate."""
 
 
@@ -41,40 +42,40 @@ class ILConfig(ConfigBase):
 class RLConfig(ConfigBase):
     """Deep value learning with one-step lookahead (CrowdNav/RGL style)."""
 
-    episodes: int = _f(4000, 0)
+    episodes: int = bounded(4000, 0)
     """Training episodes."""
-    n_env: int = _f(16, 1)
+    n_env: int = bounded(16, 1)
     """Envs played together; each collection round plays one episode in each."""
-    lr: float = _f(2.5e-4, 0.0)
+    lr: float = bounded(2.5e-4, 0.0)
     """Adam learning rate."""
-    batch_size: int = _f(64, 1)
+    batch_size: int = bounded(64, 1)
     """Records per gradient step."""
-    updates_per_step: float = _f(0.25, 0.0)
+    updates_per_step: float = bounded(0.25, 0.0)
     """Gradient steps per collected env step."""
-    n_step: int = _f(1, 1)
+    n_step: int = bounded(1, 1)
     """TD targets over this many steps (1: CrowdNav's one-step target); the reward of the
     goal then reaches the start of an episode in fewer target-network copies."""
-    target_every: int = _f(250, 1)
+    target_every: int = bounded(250, 1)
     """Copy the network to the target network every this many gradient steps."""
-    epsilon_start: float = _f(0.5, 0.0, 1.0)
+    epsilon_start: float = bounded(0.5, 0.0, 1.0)
     """Initial exploration rate (uniform over the action set)."""
-    epsilon_end: float = _f(0.1, 0.0, 1.0)
+    epsilon_end: float = bounded(0.1, 0.0, 1.0)
     """Final exploration rate."""
-    epsilon_episodes: int = _f(2000, 1)
+    epsilon_episodes: int = bounded(2000, 1)
     """Linear decay of the exploration rate over this many episodes."""
-    buffer: int = _f(50_000, 1)
+    buffer: int = bounded(50_000, 1)
     """Replay capacity (states)."""
-    grad_clip: float = _f(10.0, 0.0)
+    grad_clip: float = bounded(10.0, 0.0)
     """Gradient norm clip (0: none)."""
-    val_every: int = _f(500, 1)
+    val_every: int = bounded(500, 1)
     """Validate (and checkpoint) every this many episodes."""
-    val_episodes: int = _f(200, 1)
+    val_episodes: int = bounded(200, 1)
     """Validation episodes (fixed validation seeds)."""
 
 
 @dataclass(frozen=True)
-class TrainConfig(ConfigBase):
-    """A training run: the env, the policy and both phases."""
+class PolicyTrainConfig(ConfigBase):
+    """A training run of the HERO policy: the env, the policy and both phases (imitation, RL)."""
 
     env: EnvConfig = field(default_factory=EnvConfig)
     """The env trained in (its reward is the one of the tables)."""
@@ -84,25 +85,26 @@ class TrainConfig(ConfigBase):
     """Imitation warm start."""
     rl: RLConfig = field(default_factory=RLConfig)
     """Reinforcement learning."""
-    seed: int = _f(0, 0, 4)
+    seed: int = bounded(0, 0, 4)
     """Training seed: network initialisation, exploration and the training episodes (seed s
     uses training episode seeds from 200,000 s; heronav.bench.seeds)."""
-    threads: int = _f(2, 1)
+    threads: int = bounded(2, 1)
     """Torch threads."""
 
     def _validate(self) -> None:
         if self.hero.map_source == "cumulative" and not self.env.observation.cumulative_map:
             raise ConfigError(
-                "TrainConfig.hero.map_source: 'cumulative' needs env.observation.cumulative_map"
+                "PolicyTrainConfig.hero.map_source: 'cumulative' needs "
+                "env.observation.cumulative_map"
             )
         if self.env.action != "discrete":
-            raise ConfigError("TrainConfig.env.action: the lookahead needs 'discrete'")
+            raise ConfigError("PolicyTrainConfig.env.action: the lookahead needs 'discrete'")
         if self.il.expert == "clairvoyant" and (
             self.env.scenario.kind != "crowd+env" or self.env.robot.kinematics != "holonomic"
         ):
             raise ConfigError(
-                "TrainConfig.il.expert: 'clairvoyant' needs env.scenario.kind 'crowd+env' and "
-                "env.robot.kinematics 'holonomic'"
+                "PolicyTrainConfig.il.expert: 'clairvoyant' needs env.scenario.kind 'crowd+env' "
+                "and env.robot.kinematics 'holonomic'"
             )
 
     @property
@@ -111,3 +113,8 @@ class TrainConfig(ConfigBase):
         if self.il.expert != "auto":
             return self.il.expert
         return "orca" if self.env.scenario.kind == "crowd" else "planner"
+
+
+TrainConfig = PolicyTrainConfig
+"""Deprecated alias of :class:`PolicyTrainConfig`, kept while ``benchmarks/policy.py`` imports
+it."""

@@ -1,0 +1,46 @@
+"""Torch payloads on disk: written atomically, read with ``weights_only=True`` on the CPU.
+
+Every payload of heronav (predictor weights, HERO checkpoints, resume states) holds tensors,
+plain containers and primitives only, so :func:`load_torch` never unpickles code.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from heronav.common.files import atomic_file
+
+
+def save_torch(obj: Any, path: str | Path) -> None:
+    """``torch.save`` ``obj`` to ``path`` atomically (:func:`heronav.common.files.atomic_file`)."""
+    with atomic_file(path, "wb") as f:
+        torch.save(obj, f)
+
+
+def load_torch(path: str | Path, *, keys: tuple[str, ...] = ()) -> Any:
+    """Read a payload written by :func:`save_torch` (``weights_only=True``, onto the CPU).
+
+    Args:
+        path: the file.
+        keys: keys the payload must hold (then it must be a dict).
+
+    Raises:
+        FileNotFoundError: ``path`` is not a file (the message names it).
+        ValueError: the file is not a readable torch file, or lacks one of ``keys`` (the
+            message names the file).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such file")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # noqa: BLE001 - a corrupt file names itself
+        raise ValueError(f"{path}: not a readable torch file ({exc})") from exc
+    if keys:
+        missing = [k for k in keys if not isinstance(payload, dict) or k not in payload]
+        if missing:
+            raise ValueError(f"{path}: the payload lacks {missing} (expected keys {list(keys)})")
+    return payload
