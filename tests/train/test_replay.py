@@ -1,4 +1,4 @@
-"""Replay memory persistence: the filled slots round-trip; older full-capacity files load."""
+"""Replay memory persistence: the filled slots round-trip, a mismatched file names its field."""
 
 from __future__ import annotations
 
@@ -10,10 +10,11 @@ from heronav.policies.hero_net import Candidates
 from heronav.train.replay import ReplayBuffer
 
 N, F, H = 3, 12, 4
+SHAPES = {"n_humans": N, "human_features": F, "hidden": H, "map_shape": (16, 6, 6)}
 
 
 def _filled(capacity: int, records: int) -> ReplayBuffer:
-    buf = ReplayBuffer(capacity, N, F, H, (16, 6, 6))
+    buf = ReplayBuffer(capacity, **SHAPES)
     rng = np.random.default_rng(0)
     for _ in range(records):
         cur = Candidates(
@@ -44,22 +45,13 @@ def test_partly_filled_buffer_round_trips(tmp_path):
     buf.save(tmp_path / "r.npz")
     with np.load(tmp_path / "r.npz") as z:
         assert z["robot"].shape[0] == 17  # only the filled slots are written
-    back = ReplayBuffer(50, N, F, H, (16, 6, 6))
+    back = ReplayBuffer(50, **SHAPES)
     back.load(tmp_path / "r.npz")
-    _same(buf, back)
-
-
-def test_full_capacity_file_of_earlier_versions_loads(tmp_path):
-    buf = _filled(50, 17)
-    arrays = {k: v for k, v in vars(buf).items() if isinstance(v, np.ndarray)}
-    np.savez(tmp_path / "old.npz", **arrays, count=np.array(buf.count))  # every slot
-    back = ReplayBuffer(50, N, F, H, (16, 6, 6))
-    back.load(tmp_path / "old.npz")
     _same(buf, back)
 
 
 def test_mismatched_file_names_the_field(tmp_path):
     _filled(50, 17).save(tmp_path / "r.npz")
-    other = ReplayBuffer(50, N + 1, F, H, (16, 6, 6))  # one more pedestrian slot
+    other = ReplayBuffer(50, **{**SHAPES, "n_humans": N + 1})  # one more pedestrian slot
     with pytest.raises(ValueError, match=r"r\.npz: field humans has shape"):
         other.load(tmp_path / "r.npz")

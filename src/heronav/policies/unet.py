@@ -28,7 +28,7 @@ class UNet(nn.Module):
         widths: channels per level, finest first (``len(widths) = levels + 1``).
     """
 
-    def __init__(self, in_ch: int, widths: tuple[int, ...] = (16, 32, 32)) -> None:
+    def __init__(self, in_ch: int, *, widths: tuple[int, ...] = (16, 32, 32)) -> None:
         super().__init__()
         self.widths = tuple(int(w) for w in widths)
         self.down = nn.ModuleList()
@@ -76,10 +76,10 @@ class MapPredictor(nn.Module):
         widths: UNet widths.
     """
 
-    def __init__(self, n_categories: int, pad: int, widths: tuple[int, ...] = (16, 32)) -> None:
+    def __init__(self, n_categories: int, pad: int, *, widths: tuple[int, ...] = (16, 32)) -> None:
         super().__init__()
         self.pad = int(pad)
-        self.unet = UNet(n_categories + 1, widths)
+        self.unet = UNet(n_categories + 1, widths=widths)
         self.head = nn.Conv2d(self.unet.widths[0], n_categories * 4, 1)
 
     def logits(self, local_map: torch.Tensor) -> torch.Tensor:

@@ -47,9 +47,14 @@ class TemporalLayer(nn.Module):
     ``y_t = ReLU(sum_k eta_k h_{t - (K - 1 - k) d} + b) + h_t``. The weights live in a
     ``Conv1d`` (its initialisation and layout); the product is one matmul over the K shifted
     copies, which is several times faster than ``conv1d`` for the short sequences used here.
+
+    Args:
+        ch: channels in and out.
+        kernel: kernel size K.
+        dilation: dilation d.
     """
 
-    def __init__(self, ch: int, kernel: int, dilation: int) -> None:
+    def __init__(self, ch: int, *, kernel: int, dilation: int) -> None:
         super().__init__()
         self.kernel = kernel
         self.dilation = dilation
@@ -79,7 +84,9 @@ class STGCN(nn.Module):
         c = self.config
         chans = [2] + [c.hidden] * c.gcn_layers
         self.gcn = nn.ModuleList(GCNLayer(chans[i], chans[i + 1]) for i in range(c.gcn_layers))
-        self.tcn = nn.ModuleList(TemporalLayer(c.hidden, c.tcn_kernel, d) for d in c.tcn_dilations)
+        self.tcn = nn.ModuleList(
+            TemporalLayer(c.hidden, kernel=c.tcn_kernel, dilation=d) for d in c.tcn_dilations
+        )
         self.head = nn.Sequential(
             nn.Linear(c.hidden * c.obs_len, c.head_hidden),
             nn.ReLU(),

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from heronav.common.files import atomic_file
 from heronav.policies.hero_net import ROBOT_FEATURES, Candidates
 
 _FIELDS = ("robot", "humans", "node_pos", "mask", "angle", "goal_rel", "h_in")
@@ -39,6 +40,7 @@ class ReplayBuffer:
     def __init__(
         self,
         capacity: int,
+        *,
         n_humans: int,
         human_features: int,
         hidden: int,
@@ -173,27 +175,24 @@ class ReplayBuffer:
 
     # -------------------------------------------------------------- persistence
     def save(self, path: str | Path) -> None:
-        """Write the buffer (``.npz``, uncompressed) atomically."""
-        path = Path(path)
+        """Write the filled slots of the buffer (``.npz``, uncompressed) atomically."""
         n = len(self)  # the filled slots only
         arrays = {k: getattr(self, k)[:n] for k in (*_FIELDS, *_TRANSITION)}
         if self.maps is not None:
             arrays["maps"] = self.maps[:n]
         arrays["count"] = np.array(self.count)
-        tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez(tmp, **arrays)
-        tmp.replace(path)
+        with atomic_file(path) as f:
+            np.savez(f, **arrays)
 
     def load(self, path: str | Path) -> None:
-        """Restore a buffer written by :meth:`save` (same shapes; files that hold every slot,
-        filled or not, as earlier versions wrote them, load too)."""
+        """Restore a buffer written by :meth:`save` (same shapes)."""
         with np.load(path) as z:
             count = int(z["count"])
             n = min(count, self.capacity)
             for k in (*_FIELDS, *_TRANSITION, *(("maps",) if self.maps is not None else ())):
                 want = (n, *getattr(self, k).shape[1:])
                 got = z[k].shape
-                if got[1:] != want[1:] or got[0] not in (n, self.capacity):
+                if got != want:
                     raise ValueError(f"replay {path}: field {k} has shape {got}, expected {want}")
-                getattr(self, k)[:n] = z[k][:n]
+                getattr(self, k)[:n] = z[k]
             self.count = count

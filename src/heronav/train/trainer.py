@@ -32,11 +32,12 @@ import torch.nn.functional as F
 
 from heronav.bench import evaluate, summarize
 from heronav.bench.seeds import episode_seeds
+from heronav.common.checkpoints import load_torch, save_torch
 from heronav.policies import make_policy
 from heronav.policies.clairvoyant import ClairvoyantExpert
 from heronav.policies.lookahead import HeroModel, HeroPolicy, save_checkpoint
 from heronav.sim import OUTCOMES, Simulator, continuous_to_params
-from heronav.train.config import TrainConfig
+from heronav.train.config import PolicyTrainConfig
 from heronav.train.replay import ReplayBuffer
 
 LOG_FIELDS = (
@@ -68,7 +69,7 @@ class Trainer:
         predictor: optional STGCN predictor (default: ``cfg.hero.predictor``).
     """
 
-    def __init__(self, cfg: TrainConfig, out: str | Path, *, predictor=None) -> None:
+    def __init__(self, cfg: PolicyTrainConfig, out: str | Path, *, predictor=None) -> None:
         self.cfg = cfg
         self.out = Path(out)
         self.env_cfg = cfg.env
@@ -88,10 +89,10 @@ class Trainer:
             map_shape = tuple(o.window.shape[1:])
         self.buffer = ReplayBuffer(
             cfg.rl.buffer,
-            cfg.env.scenario.max_humans,
-            cfg.hero.net.human_features,
-            net.hidden_size,
-            map_shape,  # type: ignore[arg-type]
+            n_humans=cfg.env.scenario.max_humans,
+            human_features=cfg.hero.net.human_features,
+            hidden=net.hidden_size,
+            map_shape=map_shape,  # type: ignore[arg-type]
         )
         self.rng = np.random.default_rng([cfg.seed, 20_231])
         self.progress: dict[str, Any] = {
@@ -307,7 +308,7 @@ class Trainer:
         if tmp.exists():
             shutil.rmtree(tmp)
         tmp.mkdir(parents=True)
-        torch.save(
+        save_torch(
             {
                 "model": self.model.state_dict(),
                 "target": self.target.state_dict(),
@@ -337,7 +338,7 @@ class Trainer:
             cur = self.out / "resume.old"
             if not (cur / "progress.json").exists():
                 return False
-        st = torch.load(cur / "train_state.pt", map_location="cpu", weights_only=True)
+        st = load_torch(cur / "train_state.pt", keys=("model", "target", "opt"))
         self.model.load_state_dict(st["model"])
         self.target.load_state_dict(st["target"])
         self.opt.load_state_dict(st["opt"])
