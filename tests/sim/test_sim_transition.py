@@ -112,24 +112,34 @@ def test_evaluate_actions_is_the_env_step_of_every_action(kinematics):
     for _ in range(3):
         sim.step(st, np.zeros((2, 2)), rngs, inplace=True)
     st.robot_pos[1] = st.ped_pos[1, 0] + [0.55, 0.0]  # env 1: a pedestrian within reach
-    st.t[0] = cfg.max_steps - 1  # env 0: its last step
+    st.t[0] = cfg.max_steps - 1  # env 0: its last step, 0.35-0.45 m from an obstacle
+    lay = sim.layout(int(st.layout[0]))
+    near = np.argwhere((lay.clearance_m() > 0.35) & (lay.clearance_m() < 0.45))
+    st.robot_pos[0] = (near[len(near) // 2][::-1] + 0.5) * lay.resolution_m + lay.origin_m
     rb = cfg.robot
     table = action_table(rb.v_pref, rb.kinematics, rb.rotation_max_rad)
     nxt, _ = sim.step(st, np.zeros((2, 2)), [np.random.default_rng(0)] * 2)
     e, a, n = 2, len(table), st.ped_pos.shape[1]
     p1, vel = np.empty((e, a, 2)), np.empty((e, a, 2))
     theta, r, code = np.empty((e, a)), np.empty((e, a)), np.empty((e, a), dtype=np.int64)
+    d_obst = np.empty((e, a))
     evaluate_actions(
         kernel_params(cfg), table, st.robot_pos, st.robot_theta, st.robot_goal, st.t,
         np.full(e, rb.radius_m), st.ped_pos, nxt.ped_pos, np.full((e, n), cfg.crowd.radius_m),
         st.ped_active, sim.segments, sim.segment_offsets, st.layout, p1, vel, theta, r, code,
+        d_obst,
     )  # fmt: skip
     for k in range(a):
         s1, ev = sim.step(st, np.tile(table[k], (2, 1)), [np.random.default_rng(0)] * 2)
         assert np.array_equal(s1.robot_pos, p1[:, k]) and np.array_equal(s1.robot_vel, vel[:, k])
         assert np.array_equal(s1.robot_theta, theta[:, k])
         assert np.array_equal(ev.reward, r[:, k]) and np.array_equal(ev.outcome, code[:, k])
+        near = d_obst[:, k] < 1.0  # the env's clearance, wherever a segment is within reach
+        assert np.array_equal(ev.d_obstacle[near], d_obst[near, k])
+        assert np.array_equal(ev.d_obstacle < 0, d_obst[:, k] < 0)
     assert (code[0] == OUTCOME_TIMEOUT).any() and (code[1] == OUTCOME_COLLISION_HUMAN).any()
+    if kinematics == "holonomic":  # some heading leads into the obstacle
+        assert (code[0] == OUTCOME_COLLISION_OBSTACLE).any()
 
 
 def test_discounted_return_uses_gamma_to_the_t_dt_vp():

@@ -29,7 +29,6 @@ from heronav.policies.unet import MapPredictor
 from heronav.predict import Predictor
 from heronav.predict.train import atomic_save
 from heronav.sim import (
-    OUTCOME_COLLISION_OBSTACLE,
     OUTCOME_RUNNING,
     OUTCOME_TIMEOUT,
     EnvConfig,
@@ -123,6 +122,8 @@ class Lookahead:
             (:data:`heronav.sim.OUTCOMES`).
         terminal: ``(E, A)`` no bootstrap: a collision or the goal, and the step limit with
             ``timeout_terminal``.
+        obstacle_hit: ``(E, A)`` the swept disc meets a known obstacle segment (also where a
+            pedestrian collision takes precedence in the outcome).
     """
 
     p1: np.ndarray
@@ -131,6 +132,7 @@ class Lookahead:
     reward: np.ndarray
     outcome: np.ndarray
     terminal: np.ndarray
+    obstacle_hit: np.ndarray
 
 
 @dataclass
@@ -347,6 +349,7 @@ class HeroPolicy:
         p1, vel = np.empty((e, a, 2)), np.empty((e, a, 2))
         theta, r = np.empty((e, a)), np.empty((e, a))
         outcome = np.empty((e, a), dtype=np.int64)
+        d_obst = np.empty((e, a))
         evaluate_actions(
             self._par,
             self.table,
@@ -367,11 +370,12 @@ class HeroPolicy:
             theta,
             r,
             outcome,
+            d_obst,
         )
         terminal = outcome != OUTCOME_RUNNING
         if not self.cfg.timeout_terminal:
             terminal &= outcome != OUTCOME_TIMEOUT
-        return Lookahead(p1, vel, theta, r, outcome, terminal)
+        return Lookahead(p1, vel, theta, r, outcome, terminal, d_obst < 0.0)
 
     def candidates(self, state: WorldState, o: Observed, step: Lookahead) -> Candidates:
         """The 126 candidate next states of every env (network inputs) after ``step``."""
@@ -427,7 +431,7 @@ class HeroPolicy:
         q = step.reward + self.gamma_step * np.where(
             step.terminal, 0.0, v.numpy().astype(np.float64)
         )
-        self.last_obstacle_hit = step.outcome == OUTCOME_COLLISION_OBSTACLE
+        self.last_obstacle_hit = step.obstacle_hit
         if self.cfg.avoid_known_obstacles:
             q[self.last_obstacle_hit] = -np.inf
         return q

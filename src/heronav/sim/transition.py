@@ -24,7 +24,12 @@ import math
 import numpy as np
 from numba import njit
 
-from heronav.sim.collision import sweep_collisions, sweep_pedestrians, sweep_segments
+from heronav.sim.collision import (
+    point_segment_sq,
+    sweep_collisions,
+    sweep_pedestrians,
+    sweep_segments,
+)
 from heronav.sim.config import EnvConfig
 from heronav.sim.state import (
     OUTCOME_COLLISION_HUMAN,
@@ -128,6 +133,7 @@ def evaluate_actions(
     theta,
     reward,
     outcome,
+    d_obst,
 ):
     """Every action of every env, one step ahead: the lookahead's transition (Eq. 1).
 
@@ -137,28 +143,44 @@ def evaluate_actions(
     obstacles are the env's layout segments. Writes the end position ``p1 (E, A, 2)``, the
     velocity ``vel (E, A, 2)``, the heading ``theta (E, A)``, the reward ``reward (E, A)`` and
     the outcome code ``outcome (E, A)`` of each action, exactly as the env's step computes
-    them for the same pedestrian motion.
+    them for the same pedestrian motion, and the path's obstacle clearance ``d_obst (E, A)``
+    (negative: the swept disc meets a segment, whatever the outcome's precedence). The obstacle
+    test reads only the segments within one step's reach of the robot, the only ones that can
+    decide a collision: ``d_obst`` is inf where none is.
     """
     dt = par[P_DT]
     unicycle = par[P_UNICYCLE] != 0.0
+    near = np.empty_like(segs)
     for e in range(q0.shape[0]):
         x0, y0 = robot_pos[e, 0], robot_pos[e, 1]
-        lay = layout[e]
-        lo = seg_off[lay] if lay >= 0 else 0
-        hi = seg_off[lay + 1] if lay >= 0 else 0
+        reach = 0.0
         for a in range(table.shape[0]):
             vx, vy, th = robot_motion(unicycle, robot_theta[e], table[a, 0], table[a, 1])
-            x1, y1 = x0 + vx * dt, y0 + vy * dt
+            p1[e, a, 0], p1[e, a, 1] = x0 + vx * dt, y0 + vy * dt
+            vel[e, a, 0], vel[e, a, 1] = vx, vy
+            theta[e, a] = th
+            reach = max(reach, math.hypot(vx * dt, vy * dt))
+        # Every path stays within ``reach`` of the start, so only the segments within
+        # ``reach + radius`` of it can be touched: the others cannot change an outcome.
+        lay = layout[e]
+        n_near = 0
+        if lay >= 0:
+            lim = reach + robot_r[e] + 1e-6
+            for g in range(seg_off[lay], seg_off[lay + 1]):
+                d2, _ = point_segment_sq(x0, y0, segs[g, 0], segs[g, 1], segs[g, 2], segs[g, 3])
+                if d2 <= lim * lim:
+                    near[n_near] = segs[g]
+                    n_near += 1
+        for a in range(table.shape[0]):
+            x1, y1 = p1[e, a, 0], p1[e, a, 1]
             d_min, hit, _ = sweep_pedestrians(
                 x0, y0, x1, y1, robot_r[e], q0[e], q1[e], ped_r[e], active[e]
             )
-            d_obst, _ = sweep_segments(x0, y0, x1, y1, robot_r[e], segs, lo, hi)
+            d_ob, _ = sweep_segments(x0, y0, x1, y1, robot_r[e], near, 0, n_near)
             gx, gy = x1 - robot_goal[e, 0], y1 - robot_goal[e, 1]
             d_goal = math.sqrt(gx * gx + gy * gy)
-            outcome[e, a], reward[e, a] = step_outcome(par, t[e] + 1, hit, d_obst, d_goal, d_min)
-            p1[e, a, 0], p1[e, a, 1] = x1, y1
-            vel[e, a, 0], vel[e, a, 1] = vx, vy
-            theta[e, a] = th
+            outcome[e, a], reward[e, a] = step_outcome(par, t[e] + 1, hit, d_ob, d_goal, d_min)
+            d_obst[e, a] = d_ob
 
 
 @njit(cache=True)
