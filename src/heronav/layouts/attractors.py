@@ -5,6 +5,7 @@ DESIGN.md, "HERO-Sim").
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
@@ -100,29 +101,41 @@ def attractors(layout: Layout, radius_m: float = BODY_RADIUS_M) -> Attractors:
 
 
 class _GoalSampler:
-    """What :func:`sample_pedestrian_goal` reads, per ``(layout, radius)`` (issue #4: the reset
-    of a layout episode samples a goal for every pedestrian). Cached.
+    """What :func:`sample_pedestrian_goal` reads, per ``(layout, radius)`` (the reset of a
+    layout episode samples a goal for every pedestrian). Cached.
+
+    A free point is the centre of one of ``cells``, computed when drawn with the arithmetic
+    of ``cell_centres`` (``origin + ((col, row) + 0.5) * resolution``, float by float), and its
+    component is that of the cell the centre falls in, as ``np.floor`` finds it.
 
     Attributes:
+        grid: the layout's search grid (free cells, components, snapping frame).
         att: the layout's :func:`attractors`.
         att_labels: ``(K,)`` component of the cell each attractor point falls in.
         cells: the free cells :func:`sample_free_points` draws from.
-        centres: ``(F, 2)`` their centres, as :func:`sample_free_points` returns them.
-        centre_labels: ``(F,)`` component of the cell each centre falls in.
+        origin, resolution: the layout's grid frame as Python floats.
+
+    Args:
+        layout: the layout.
+        radius_m: body radius.
+        att_labels: the attractors' components when known (the layout cache stores them).
     """
 
-    def __init__(self, layout: Layout, radius_m: float) -> None:
+    def __init__(
+        self, layout: Layout, radius_m: float, *, att_labels: np.ndarray | None = None
+    ) -> None:
         from heronav.layouts.routing import _grid
 
-        lab = components(layout, radius_m)
         self.grid = _grid(layout, radius_m)
         self.att = attractors(layout, radius_m)
-        rc = np.floor((self.att.positions - layout.origin_m) / layout.resolution_m).astype(int)
-        self.att_labels = lab[rc[:, 1], rc[:, 0]]
         self.cells = free_cells(layout, radius_m)
-        self.centres = cell_centres(self.cells, layout.origin_m, layout.resolution_m)
-        rc = np.floor((self.centres - layout.origin_m) / layout.resolution_m).astype(int)
-        self.centre_labels = lab[rc[:, 1], rc[:, 0]].tolist()
+        if att_labels is None:
+            rc = np.floor((self.att.positions - layout.origin_m) / layout.resolution_m)
+            rc = rc.astype(int)
+            att_labels = self.grid.labels[rc[:, 1], rc[:, 0]]
+        self.att_labels = att_labels
+        self.origin = (float(layout.origin_m[0]), float(layout.origin_m[1]))
+        self.resolution = float(layout.resolution_m)
         self._same: dict[int, np.ndarray] = {}
 
     def same(self, comp: int) -> np.ndarray:
@@ -130,6 +143,16 @@ class _GoalSampler:
         if comp not in self._same:
             self._same[comp] = np.flatnonzero(self.att_labels == comp)
         return self._same[comp]
+
+    def free_point(self, i: int) -> tuple[float, float, int]:
+        """``(x, y, component)`` of the centre of free cell ``i``: ``cell_centres(cells[i])``
+        and the component of the cell ``floor((centre - origin) / resolution)``."""
+        row, col = self.cells[i].tolist()
+        ox, oy = self.origin
+        res = self.resolution
+        x = ox + (col + 0.5) * res
+        y = oy + (row + 0.5) * res
+        return x, y, int(self.grid.labels[math.floor((y - oy) / res), math.floor((x - ox) / res)])
 
 
 def _goal_sampler(layout: Layout, radius_m: float) -> _GoalSampler:
@@ -171,7 +194,7 @@ def sample_pedestrian_goal(
     if not n_cells:
         raise ValueError(f"{layout.name}: no free cell with clearance {radius_m} m")
     for _ in range(100):
-        i = int(rng.integers(n_cells, size=1)[0])
-        if gs.centre_labels[i] == comp:
-            return gs.centres[i].copy(), 0.0
+        x, y, label = gs.free_point(int(rng.integers(n_cells, size=1)[0]))
+        if label == comp:
+            return np.array([x, y]), 0.0
     return np.asarray(from_xy, dtype=np.float64).copy(), 0.0

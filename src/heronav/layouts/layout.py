@@ -93,8 +93,10 @@ class Layout:
 
     @property
     def free_area_m2(self) -> float:
-        """Traversable floor area."""
-        return float(self.free_mask.sum()) * self.resolution_m**2
+        """Traversable floor area. Cached."""
+        if "free_area_m2" not in self._cache:
+            self._cache["free_area_m2"] = float(self.free_mask.sum()) * self.resolution_m**2
+        return self._cache["free_area_m2"]
 
     @property
     def n_objects(self) -> int:

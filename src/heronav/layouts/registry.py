@@ -19,7 +19,7 @@ import tempfile
 from functools import lru_cache
 from pathlib import Path
 
-from heronav.layouts.assets import DATA_DIR
+from heronav.layouts.assets import DATA_DIR, PROCTHOR_DIR, R2V_DIR
 from heronav.layouts.layout import Layout
 from heronav.layouts.procthor import HOUSE_FILES, load_procthor
 from heronav.layouts.r2v import load_r2v
@@ -90,15 +90,48 @@ def split_of(name: str) -> str:
     raise ValueError(f"unknown layout {name!r}")
 
 
-@lru_cache(maxsize=64)
-def load_layout(name: str) -> Layout:
-    """Load a shipped layout by name (cached; layouts are immutable)."""
+def build_shipped_layout(name: str) -> Layout:
+    """Build a shipped layout from its source files (no cache)."""
     source = name.split("/")[0]
     if source == "procthor":
         return load_procthor(name)
     if source == "r2v":
         return load_r2v(name)
     raise ValueError(f"unknown layout {name!r}; names start with 'procthor/' or 'r2v/'")
+
+
+def source_files(name: str) -> list[Path]:
+    """The files :func:`build_shipped_layout` reads for ``name`` (they key its cache entry).
+
+    Raises:
+        ValueError: for a name that is not a layout of the sources.
+    """
+    db = PROCTHOR_DIR / "databases"
+    source = name.split("/")[0]
+    if source == "procthor":
+        if name not in HOUSE_FILES:
+            raise ValueError(f"unknown ProcTHOR house {name!r}; see `heronav layouts list`")
+        return [PROCTHOR_DIR / "houses" / HOUSE_FILES[name][0], db / "asset-database.json"]
+    if source == "r2v":
+        index = r2v_index()
+        if name not in index:
+            raise ValueError(f"unknown R2V plan {name!r}; see `heronav layouts list`")
+        return [
+            R2V_DIR / index[name]["file"],
+            R2V_DIR / "index.csv",
+            db / "asset-database.json",
+            db / "placement-annotations.json",
+        ]
+    raise ValueError(f"unknown layout {name!r}; names start with 'procthor/' or 'r2v/'")
+
+
+def load_layout(name: str) -> Layout:
+    """Load a shipped layout by name, ready for episode resets (``heronav.layouts.cache``):
+    from memory, else from the on-disk cache, else built from its source files and cached.
+    Layouts are immutable; every call with one name returns the same object."""
+    from heronav.layouts import cache
+
+    return cache.memory(name) or cache.load(name, build_shipped_layout, source_files(name))
 
 
 def catalog_entry(name: str) -> dict[str, object]:

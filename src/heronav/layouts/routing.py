@@ -374,9 +374,16 @@ class _Grid:
     frame : (4,) float64
         Origin x, origin y, resolution and the snapping reach in cells
         (``ceil(SNAP_RADIUS_M / resolution)``), as :func:`_snap` reads them.
+
+    Args:
+        layout: the layout.
+        radius_m: body radius the grid is inflated by.
+        blocked_sum: the summed-area table when known (the layout cache stores it).
     """
 
-    def __init__(self, layout: Layout, radius_m: float) -> None:
+    def __init__(
+        self, layout: Layout, radius_m: float, blocked_sum: np.ndarray | None = None
+    ) -> None:
         free = traversable(layout, radius_m)
         self.h, self.w = free.shape
         self.wp = self.w + 2
@@ -385,8 +392,10 @@ class _Grid:
         self.closed = pad.ravel()
         self.off = _OFFSETS[:, 0] * self.wp + _OFFSETS[:, 1]
         self.blocked = np.ascontiguousarray(~free)
-        self.blocked_sum = np.zeros((self.h + 1, self.w + 1), dtype=np.int64)
-        self.blocked_sum[1:, 1:] = self.blocked.cumsum(axis=0).cumsum(axis=1)
+        if blocked_sum is None:
+            blocked_sum = np.zeros((self.h + 1, self.w + 1), dtype=np.int64)
+            blocked_sum[1:, 1:] = self.blocked.cumsum(axis=0).cumsum(axis=1)
+        self.blocked_sum = blocked_sum
         self.free = free
         self.labels = components(layout, radius_m)
         res = float(layout.resolution_m)

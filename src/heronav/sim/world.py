@@ -23,6 +23,8 @@ from heronav.crowd import (
     nash_responsibility,
     personalities,
 )
+from heronav.crowd.obstacles import CellLists
+from heronav.crowd.orca import _range_key
 from heronav.layouts import Layout, load_layout, splits
 from heronav.sim.collision import pack_segments
 from heronav.sim.config import EnvConfig
@@ -101,6 +103,81 @@ def _name_seed(name: str, seed: int) -> int:
     return int.from_bytes(hashlib.sha256(f"{seed}:{name}".encode()).digest()[:4], "little")
 
 
+ORCA_CODE: tuple[str, ...] = ("heronav.crowd.obstacles", "heronav.crowd._cells")
+"""Modules whose source enters the key of the cached ORCA obstacles."""
+
+
+def _obstacle_arrays(obs: ObstacleSet) -> tuple[dict, dict[str, np.ndarray]]:
+    """``(meta, arrays)`` of an ``ObstacleSet``'s attributes (its polygons left out: they are
+    the layout's) and of its cell lists.
+
+    Raises:
+        TypeError: for an attribute of another kind (then the set is not cached).
+    """
+    meta: dict = {"scalars": {}, "cells": []}
+    arrays: dict[str, np.ndarray] = {}
+    for k, v in vars(obs).items():
+        if k == "polygons":
+            continue
+        if k == "_cells":
+            for i, (range_m, c) in enumerate(v.items()):
+                meta["cells"].append([range_m, c.cell_size, c.ncols, c.nrows])
+                arrays.update({f"cells{i}.origin": c.origin, f"cells{i}.ptr": c.ptr})
+                arrays[f"cells{i}.items"] = c.items
+        elif isinstance(v, np.ndarray):
+            arrays[k] = v
+        elif type(v) in (bool, int, float):
+            meta["scalars"][k] = v
+        else:
+            raise TypeError(f"ObstacleSet.{k}: {type(v).__name__} is not cached")
+    return meta, arrays
+
+
+def _obstacle_set(polygons: tuple[np.ndarray, ...], meta: dict, arrays: dict) -> ObstacleSet:
+    """The ``ObstacleSet`` of :func:`_obstacle_arrays`'s ``(meta, arrays)`` and its polygons."""
+    obs = ObstacleSet.__new__(ObstacleSet)
+    obs.polygons = tuple(np.asarray(p, dtype=np.float64) for p in polygons)
+    cells = {}
+    for i, (range_m, cell_size, ncols, nrows) in enumerate(meta["cells"]):
+        cells[float(range_m)] = CellLists(
+            arrays[f"cells{i}.origin"],
+            float(cell_size),
+            int(ncols),
+            int(nrows),
+            arrays[f"cells{i}.ptr"],
+            arrays[f"cells{i}.items"],
+        )
+    for k, v in arrays.items():
+        if not k.startswith("cells"):
+            setattr(obs, k, v)
+    for k, v in meta["scalars"].items():
+        setattr(obs, k, v)
+    obs._cells = cells
+    return obs
+
+
+def layout_obstacles(lay: Layout, range_m: float) -> ObstacleSet:
+    """``ObstacleSet.from_polygons(lay.obstacle_polygons)`` with its cell lists for ``range_m``,
+    read from the layout cache (:func:`heronav.layouts.cache.cached_arrays`) when an entry for
+    these polygons and this code exists, else built and stored there (RVO2's obstacle tree
+    takes tens to hundreds of milliseconds per layout)."""
+    from heronav.layouts import cache
+
+    def build() -> tuple[dict, dict[str, np.ndarray]]:
+        obs = ObstacleSet.from_polygons(lay.obstacle_polygons)
+        obs.cell_lists(range_m)
+        return _obstacle_arrays(obs)
+
+    key = cache.code_digest(ORCA_CODE) + cache.array_digest(lay.obstacle_polygons)
+    try:
+        meta, arrays = cache.cached_arrays(lay.name, f"orca{range_m:g}", key, build)
+    except TypeError:  # an ObstacleSet this code cannot store
+        obs = ObstacleSet.from_polygons(lay.obstacle_polygons)
+        obs.cell_lists(range_m)
+        return obs
+    return _obstacle_set(lay.obstacle_polygons, meta, arrays)
+
+
 class Simulator:
     """Static context of ``n_env`` HERO-Sim worlds and their batched transition.
 
@@ -126,17 +203,18 @@ class Simulator:
         self._single_batches: dict[int, ObstacleBatch] = {}
         self._pool_batch: ObstacleBatch | None = None
         self.orca_params = OrcaParams(time_step=cfg.dt_s)
+        crowd = cfg.crowd
+        self._obstacle_range = _range_key(
+            self.orca_params, [crowd.v_pref], [crowd.radius_m + crowd.orca_safety_m]
+        )
         self.segments, self.segment_offsets = pack_segments(self._segs)
-        if self.n_env > 1:  # one packed batch over the whole pool, built once
+        # A single env loads its pool's layouts as it draws them, or all at its first layout
+        # when the disk cache holds every one (_load); a batch or a given pool loads them now.
+        self._pool_checked = self.n_env > 1 or layouts is not None
+        if self._pool_checked:
             for li in range(n_pool):
-                self._load(li)
-            if n_pool:
-                self._pool_batch = ObstacleBatch(
-                    [s for s in self._sets if s is not None], np.zeros(self.n_env, dtype=np.int64)
-                )
-        elif layouts is not None:
-            for li in range(n_pool):
-                self._load(li)
+                self._load(li, pack=False)
+            self._pack()
         n = self.n_max
         keys = self.layout_names or ("open",)  # personalities per layout, persistent
         self._alpha = {
@@ -155,16 +233,49 @@ class Simulator:
 
     # ------------------------------------------------------------------ layouts
 
-    def _load(self, li: int) -> Layout:
+    def _load(self, li: int, *, pack: bool = True) -> Layout:
+        """Layout ``li`` with its segments and ORCA obstacles (from the layout cache), packed
+        with the others already loaded unless ``pack`` is False.
+
+        At the first call, when the disk cache has an entry for every layout of the pool, the
+        whole pool is loaded (milliseconds a layout) and packed once; otherwise layouts load
+        as they are drawn, built the first time (tens to hundreds of milliseconds each).
+        """
+        if not self._pool_checked:
+            self._pool_checked = True
+            if self._pool_on_disk():
+                for k in range(len(self.layout_names)):
+                    self._load(k, pack=False)
+                self._pack()
         lay = self._layouts[li]
         if lay is None:
             lay = load_layout(self.layout_names[li])
             self._layouts[li] = lay
         if self._sets[li] is None:
-            self._sets[li] = ObstacleSet.from_polygons(lay.obstacle_polygons)
+            self._sets[li] = layout_obstacles(lay, self._obstacle_range)
             self._segs[li] = lay.obstacle_segments()
-            self.segments, self.segment_offsets = pack_segments(self._segs)
+            if pack:
+                self._pack()
         return lay
+
+    def _pack(self) -> None:
+        """Pack the loaded layouts' segments and, once every layout of the pool is loaded, their
+        ORCA obstacles into one batch: from then on every env of every layout steps with one
+        compiled crowd (before, a single env packs each layout's obstacles alone)."""
+        self.segments, self.segment_offsets = pack_segments(self._segs)
+        if self._sets and all(s is not None for s in self._sets):
+            self._pool_batch = ObstacleBatch(self._sets, np.zeros(self.n_env, dtype=np.int64))
+
+    def _pool_on_disk(self) -> bool:
+        """Whether the disk cache has a layout and an ORCA obstacle entry for every layout of
+        the pool (files present: a stale one is rebuilt when loaded)."""
+        from heronav.layouts import cache
+
+        kind = f"orca{self._obstacle_range:g}"
+        return all(
+            cache.entry_path(n).is_file() and cache.entry_path(n, kind).is_file()
+            for n in self.layout_names
+        )
 
     def layout(self, li: int) -> Layout:
         """Layout ``li`` of the pool (loaded on first use)."""
