@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from heronav.bench.clairvoyant import run
-from heronav.bench.metrics import wilson_interval
-from heronav.bench.seeds import episode_seeds
+from heronav.common.files import write_atomic
+from heronav.evaluation.metrics import wilson_interval
+from heronav.evaluation.seeds import episode_seeds
 from heronav.policies.clairvoyant import DEDUP_M, LATTICE_M, SAMPLE_M
-from heronav.predict.train import _atomic_text
 from heronav.sim import EnvConfig
 
 
@@ -72,7 +72,7 @@ def main() -> None:
         w = csv.DictWriter(buf, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-        _atomic_text(Path(args.out), buf.getvalue())
+        write_atomic(Path(args.out), buf.getvalue())
 
 
 if __name__ == "__main__":

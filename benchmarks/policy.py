@@ -25,7 +25,7 @@ import torch
 
 from heronav.policies.lookahead import HeroConfig, HeroModel, HeroPolicy
 from heronav.sim import EnvConfig, Simulator, crowd_preset
-from heronav.train.config import ILConfig, RLConfig, TrainConfig
+from heronav.train.config import ILConfig, PolicyTrainConfig, RLConfig
 from heronav.train.trainer import Trainer
 
 
@@ -70,7 +70,7 @@ def _ten_visible(next_map: str, reps: int) -> dict[str, float]:
 
 def _training_throughput(rounds: int) -> tuple[float, float]:
     env = crowd_preset(5).replace(action="discrete")
-    cfg = TrainConfig(
+    cfg = PolicyTrainConfig(
         env=env,
         il=ILConfig(episodes=0, updates=0),
         rl=RLConfig(episodes=16 * rounds, n_env=16, buffer=20_000),

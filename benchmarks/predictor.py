@@ -36,7 +36,7 @@ def _cpu_name() -> str:
 
 
 def main() -> None:
-    from heronav.predict.config import TrainConfig
+    from heronav.predict.config import PredictorTrainConfig
     from heronav.predict.eth_ucy import load_split
     from heronav.predict.predictor import Predictor
     from heronav.predict.train import train
@@ -70,7 +70,7 @@ def main() -> None:
     import tempfile
 
     tr = load_split("zara1", "train")
-    cfg = TrainConfig(epochs=args.epochs, num_threads=args.threads)
+    cfg = PredictorTrainConfig(epochs=args.epochs, num_threads=args.threads)
     with tempfile.TemporaryDirectory() as tmp:
         t = time.perf_counter()
         hist = train(tr, None, cfg, tmp, progress=False)

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import csv
 
-from heronav.bench import evaluate
-from heronav.bench.seeds import episode_seeds
 from heronav.cli import main
+from heronav.evaluation import evaluate
+from heronav.evaluation.seeds import episode_seeds
 from heronav.policies import OrcaStar
 from heronav.sim import EnvConfig
 

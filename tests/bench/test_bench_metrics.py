@@ -7,7 +7,8 @@ import json
 
 import pytest
 
-from heronav.bench import (
+from heronav.bench.cli import register
+from heronav.evaluation import (
     EpisodeAccumulator,
     episode_seeds,
     read_rows,
@@ -15,7 +16,6 @@ from heronav.bench import (
     wilson_interval,
     write_rows,
 )
-from heronav.bench.cli import register
 
 
 def _info(step, reward, d_min=1.0, outcome=0, path=0.25, jerk=0.0, disc=False, intr=False):

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from heronav.bench.clairvoyant import run
-from heronav.bench.runner import episode_layout
-from heronav.bench.seeds import episode_seeds
 from heronav.envs import HeroNavVectorEnv
+from heronav.evaluation.runner import episode_layout
+from heronav.evaluation.seeds import episode_seeds
 from heronav.policies.clairvoyant import SearchInputs, plan_episode, search
 from heronav.sim import EnvConfig, action_table, crowd_preset, kernel_params, pedestrian_futures
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from heronav.bench import evaluate, summarize
-from heronav.bench.seeds import episode_seeds
+from heronav.evaluation import evaluate, summarize
+from heronav.evaluation.seeds import episode_seeds
 from heronav.policies import GeodesicOrca, OrcaStar
 from heronav.policies.orca_star import PLANNER_HORIZON_OBST_S
 from heronav.sim import EnvConfig, Simulator, crowd_preset

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from heronav.bench.metrics import discounted_return
+from heronav.evaluation.metrics import discounted_return
 from heronav.sim import (
     OUTCOME_COLLISION_HUMAN,
     OUTCOME_COLLISION_OBSTACLE,

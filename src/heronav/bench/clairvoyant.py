@@ -25,11 +25,11 @@ def run(
     sample_m: float = SAMPLE_M,
 ) -> list[dict[str, Any]]:
     """Plan and replay the evaluation episodes ``first_episode + k`` (seed ``seeds[k]``, layout
-    ``(first_episode + k) mod L``, as :func:`heronav.bench.evaluate`). One row per episode:
+    ``(first_episode + k) mod L``, as :func:`heronav.evaluation.evaluate`). One row per episode:
     ``episode, seed, layout, status, planned_steps, alive_steps, outcome, steps``; ``outcome``
     is the env's at the end of the replay of a found plan, else ``not found``. ``lattice_m``,
     ``dedup_m`` and ``sample_m``: :data:`LATTICE_M`, :data:`DEDUP_M`, :data:`SAMPLE_M`."""
-    from heronav.bench.runner import episode_layout
+    from heronav.evaluation.runner import episode_layout
 
     cfg = cfg.replace(action="discrete")
     venv = HeroNavVectorEnv(1, cfg)

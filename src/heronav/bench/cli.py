@@ -137,8 +137,8 @@ def _policy(args: argparse.Namespace, cfg: EnvConfig):
 
 def run_eval(args: argparse.Namespace) -> int:
     """Evaluate; print the table (or JSON); write rows and the resolved config to ``--out``."""
-    from heronav.bench import evaluate, format_table, summarize, write_rows
-    from heronav.bench.seeds import episode_seeds
+    from heronav.evaluation import evaluate, format_table, summarize, write_rows
+    from heronav.evaluation.seeds import episode_seeds
 
     cfg = _config(args)
     seeds = episode_seeds(args.seeds, args.episodes, args.seed)
@@ -172,7 +172,7 @@ def _clean(v: Any) -> Any:
 
 def run_render(args: argparse.Namespace) -> int:
     """Record one test episode of the policy: the animation and a Fig. 1 style figure."""
-    from heronav.bench.seeds import episode_seeds
+    from heronav.evaluation.seeds import episode_seeds
 
     if args.true_futures:
         raise SystemExit("--true-futures: heronav eval only")
@@ -193,10 +193,10 @@ def _render(
     episode: int = 0,
 ) -> str:
     """Record the episode of ``seed``; in layouts on the layout that
-    :func:`heronav.bench.evaluate` gives episode ``episode`` of a run."""
-    from heronav.bench.runner import episode_layout
+    :func:`heronav.evaluation.evaluate` gives episode ``episode`` of a run."""
     from heronav.envs import HeroNavEnv
     from heronav.envs.render import record, run_episode, trajectory_figure
+    from heronav.evaluation.runner import episode_layout
     from heronav.sim import OUTCOMES
 
     env = HeroNavEnv(cfg, render_mode="rgb_array")
@@ -219,8 +219,8 @@ def _render(
 def run_demo(args: argparse.Namespace) -> int:
     """The main job on the shipped defaults: ORCA*, the geodesic planner and the shipped HERO
     model on CrowdNav's crowd test episodes, one table each, and a recorded HERO episode."""
-    from heronav.bench import evaluate, format_table, summarize
-    from heronav.bench.seeds import episode_seeds
+    from heronav.evaluation import evaluate, format_table, summarize
+    from heronav.evaluation.seeds import episode_seeds
     from heronav.policies import make_policy
     from heronav.policies.lookahead import HeroPolicy, load_checkpoint, shipped_checkpoint
 

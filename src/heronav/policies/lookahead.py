@@ -8,26 +8,30 @@ builds the candidate next states with the predicted pedestrians (STGCN,
 known map, "exact", or the learned predictor of Eq. 8, "learned"), and picks
 ``argmax_a R + gamma^(dt v_p) V(S'_a)``, a terminal candidate (collision or goal) taking no
 bootstrap. All actions and envs go through the network in one batched pass.
+
+The configuration (:mod:`heronav.policies.hero_config`), the model
+(:mod:`heronav.policies.hero_model`) and the checkpoints
+(:mod:`heronav.policies.hero_checkpoint`) have modules of their own; their names are also
+importable from here.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Literal
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import torch
-from torch import nn
 
 from heronav.envs.observations import Observer
 from heronav.geometry import world_to_cell
-from heronav.layouts import NUM_CATEGORIES, goal_distance_field
+from heronav.layouts import goal_distance_field
+from heronav.policies.hero_checkpoint import load_checkpoint, save_checkpoint, shipped_checkpoint
+from heronav.policies.hero_config import MAP_SOURCES, HeroConfig
 from heronav.policies.hero_features import make_candidates, predict_futures
-from heronav.policies.hero_net import Candidates, HeroNetConfig, HeroValueNet
-from heronav.policies.unet import MapPredictor
+from heronav.policies.hero_model import HeroModel
+from heronav.policies.hero_net import Candidates
 from heronav.predict import Predictor
-from heronav.predict.train import atomic_save
 from heronav.sim import (
     OUTCOME_RUNNING,
     OUTCOME_TIMEOUT,
@@ -39,76 +43,6 @@ from heronav.sim import (
     kernel_params,
     pedestrian_futures,
 )
-from heronav.sim.config import ConfigBase, _f
-
-MAP_SOURCES = ("local", "cumulative", "none")
-
-
-@dataclass(frozen=True)
-class HeroConfig(ConfigBase):
-    """The HERO policy: network sizes and where its map comes from (section 5.2)."""
-
-    net: HeroNetConfig = field(default_factory=HeroNetConfig)
-    """Value network sizes."""
-    map_source: Literal["local", "cumulative", "none"] = "local"
-    """``local``: the agent-centric local map (-l); ``cumulative``: the cumulative map (-g);
-    ``none``: no map channel (open space)."""
-    next_map: Literal["exact", "learned"] = "exact"
-    """-l only: the next local map of each action as a crop of the known map ("exact") or of
-    the learned predictor's window (Eq. 8, "learned")."""
-    map_cell_m: float = _f(0.4, 0.01)
-    """-l: cell side of the map window given to the network: the local map's 5 cm cells
-    OR-pooled (max-pooled, so thin obstacles survive), as the local map itself is from 5 cm to
-    0.1 m. 0.4 m keeps the map channel's training cost near the social channel's
-    (docs/decisions.md "Map channel"); collisions with obstacles are still checked exactly,
-    against the segments, by the lookahead's reward."""
-    pad_cells: int = _f(1, 1)
-    """-l: cells added on every side of the local map window so every reachable pose's map
-    is a crop (0.25 m per step needs 0.25 m)."""
-    cumulative_cells: int = _f(32, 2)
-    """-g: the central this many cells of the cumulative map (0.4 m cells: 12.8 m) go to the
-    network; its features are sampled on a square of the same side."""
-    predictor: str = "sim"
-    """Shipped STGCN weights (or a ``.pt`` path) for the pedestrian futures."""
-    timeout_terminal: bool = True
-    """The value sees the elapsed time, so the step limit is part of its task: a step that
-    reaches it takes no bootstrap, in the lookahead and in the TD targets (docs/decisions.md
-    "Timeouts")."""
-    goal_distance: Literal["euclidean", "geodesic"] = "euclidean"
-    """The robot node's distance to the goal: the straight line (the paper's ``w``), or in a
-    layout the geodesic distance on the known map from each pose (the field the planner
-    baseline routes by), so the value can tell a detour from progress (docs/decisions.md
-    "Geodesic goal distance"). Open space: the straight line either way."""
-    avoid_known_obstacles: bool = False
-    """Leave out of the argmax of Eq. 1 (and of the exploration) every action whose swept disc
-    meets a known obstacle segment, the exact check the lookahead's reward makes, as ORCA*
-    and the planner keep their hard obstacle constraints; stopping never meets one, so some
-    action always remains. Off: Eq. 1 as written, where a wall's -0.25 can outbid a crowded
-    future (docs/decisions.md "Known obstacles")."""
-
-
-class HeroModel(nn.Module):
-    """The value network and, with ``next_map="learned"``, the map predictor (Eq. 8)."""
-
-    def __init__(self, cfg: HeroConfig, env_cfg: EnvConfig) -> None:
-        super().__init__()
-        self.cfg = cfg
-        ob = env_cfg.observation
-        if cfg.map_source == "local":
-            window = ob.window_m + 2 * cfg.pad_cells * cfg.map_cell_m
-            ch, sample = NUM_CATEGORIES, ob.window_m
-        elif cfg.map_source == "cumulative":
-            window = cfg.cumulative_cells * 0.4
-            ch, sample = NUM_CATEGORIES + 2, window
-        else:
-            window, ch, sample = 1.0, 0, 1.0
-        self.window_m = window
-        self.value = HeroValueNet(cfg.net, map_ch=ch, window_m=window, sample_m=sample)
-        self.map_predictor = (
-            MapPredictor(NUM_CATEGORIES, cfg.pad_cells)
-            if cfg.map_source == "local" and cfg.next_map == "learned"
-            else None
-        )
 
 
 @dataclass
@@ -486,58 +420,6 @@ def _visible_first(obs: dict[str, np.ndarray]) -> np.ndarray:
     obs["humans_mask"] = np.take_along_axis(mask, order, 1).astype(np.uint8)
     obs["humans"] = np.take_along_axis(obs["humans"], order[:, :, None, None], 1)
     return order
-
-
-# -------------------------------------------------------------------- checkpoints
-def save_checkpoint(path: str | Path, model: HeroModel, env_cfg: EnvConfig, **extra: Any) -> None:
-    """Write the model with its configs (atomically, :func:`heronav.predict.train.atomic_save`)."""
-    payload = {
-        "format": "heronav.hero/1",
-        "hero": model.cfg.to_dict(),
-        "env": env_cfg.to_dict(),
-        "state_dict": model.state_dict(),
-        **extra,
-    }
-    atomic_save(payload, path)
-
-
-WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
-"""Shipped HERO checkpoints (``hero-{l,g}-{crowd,env}.pt``)."""
-
-
-def shipped_checkpoint(kind: str, variant: str = "l") -> Path:
-    """The shipped model of a scenario kind (``crowd`` / ``crowd+env``) and variant (l / g)."""
-    if variant not in ("l", "g"):
-        raise ValueError(f"variant: {variant!r} is not one of ['l', 'g']")
-    if kind not in ("crowd", "crowd+env"):
-        raise ValueError(f"kind: {kind!r} is not one of ['crowd', 'crowd+env']")
-    path = WEIGHTS_DIR / f"hero-{variant}-{'crowd' if kind == 'crowd' else 'env'}.pt"
-    if not path.is_file():
-        shipped = sorted(p.name for p in WEIGHTS_DIR.glob("*.pt")) if WEIGHTS_DIR.is_dir() else []
-        raise FileNotFoundError(
-            f"no shipped HERO-{variant} model for {kind!r} ({path.name}); shipped: {shipped}; "
-            "pass --checkpoint"
-        )
-    return path
-
-
-def load_checkpoint(path: str | Path) -> tuple[HeroModel, EnvConfig, dict[str, Any]]:
-    """Read a checkpoint written by :func:`save_checkpoint` (``weights_only=True``)."""
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"checkpoint: {path} does not exist")
-    try:
-        payload = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # noqa: BLE001 - a corrupt file names itself
-        raise ValueError(f"checkpoint: {path} is not a readable torch file ({exc})") from exc
-    if not isinstance(payload, dict) or payload.get("format") != "heronav.hero/1":
-        raise ValueError(f"checkpoint: {path} is not a HERO checkpoint (format heronav.hero/1)")
-    cfg = HeroConfig.from_dict(payload["hero"])
-    env_cfg = EnvConfig.from_dict(payload["env"])
-    model = HeroModel(cfg, env_cfg)
-    model.load_state_dict(payload["state_dict"])
-    extra = {k: v for k, v in payload.items() if k not in ("hero", "env", "state_dict", "format")}
-    return model, env_cfg, extra
 
 
 __all__ = [

@@ -31,13 +31,6 @@ from heronav.predict.windows import (
     scale_batch,
 )
 
-atomic_save = save_torch
-"""Deprecated alias of :func:`heronav.common.checkpoints.save_torch`, kept while
-``heronav.policies.lookahead`` imports it from here."""
-_atomic_text = write_atomic
-"""Deprecated alias of :func:`heronav.common.files.write_atomic`, kept while
-``benchmarks/clairvoyant.py`` imports it from here."""
-
 
 def nll_loss(
     model: STGCN, obs: torch.Tensor, future: torch.Tensor, mask: torch.Tensor

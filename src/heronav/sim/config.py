@@ -14,12 +14,7 @@ from typing import Literal
 
 from heronav.common.config import ConfigBase, ConfigError, bounded
 
-_f = bounded
-"""Deprecated alias of :func:`heronav.common.config.bounded`, kept while
-``heronav.policies.lookahead`` imports it from here."""
-
 __all__ = [
-    "ConfigBase",
     "ConfigError",
     "CrowdConfig",
     "EnvConfig",

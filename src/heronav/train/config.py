@@ -87,7 +87,7 @@ class PolicyTrainConfig(ConfigBase):
     """Reinforcement learning."""
     seed: int = bounded(0, 0, 4)
     """Training seed: network initialisation, exploration and the training episodes (seed s
-    uses training episode seeds from 200,000 s; heronav.bench.seeds)."""
+    uses training episode seeds from 200,000 s; heronav.evaluation.seeds)."""
     threads: int = bounded(2, 1)
     """Torch threads."""
 

@@ -30,9 +30,9 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from heronav.bench import evaluate, summarize
-from heronav.bench.seeds import episode_seeds
 from heronav.common.checkpoints import load_torch, save_torch
+from heronav.evaluation import evaluate, summarize
+from heronav.evaluation.seeds import episode_seeds
 from heronav.policies import make_policy
 from heronav.policies.clairvoyant import ClairvoyantExpert
 from heronav.policies.lookahead import HeroModel, HeroPolicy, save_checkpoint

@@ -12,9 +12,9 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from heronav.bench.metrics import EpisodeAccumulator
 from heronav.envs import HeroNavVectorEnv
 from heronav.envs.info import INFO_KEYS
+from heronav.evaluation.metrics import EpisodeAccumulator
 from heronav.sim import EnvConfig, Simulator, WorldState
 
 
@@ -50,11 +50,11 @@ def evaluate(
     Args:
         policy: e.g. :class:`heronav.policies.OrcaStar`.
         cfg: the env config (its action type is set to continuous).
-        seeds: episode seeds (``heronav.bench.seeds``).
+        seeds: episode seeds (``heronav.evaluation.seeds``).
         n_env: sub-envs stepped together.
         progress: show a tqdm bar.
         first_episode: index of the episode of ``seeds[0]``
-            (``heronav.bench.seeds.episode_seeds(split, n, first_episode)``).
+            (``heronav.evaluation.seeds.episode_seeds(split, n, first_episode)``).
     """
     cfg = cfg.replace(action="continuous")
     n_env = max(1, min(int(n_env), len(seeds)))

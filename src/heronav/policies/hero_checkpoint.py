@@ -1,0 +1,60 @@
+"""HERO checkpoints: the model with the configs it was trained with, and the shipped models."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from heronav.common.checkpoints import load_torch, save_torch
+from heronav.policies.hero_config import HeroConfig
+from heronav.policies.hero_model import HeroModel
+from heronav.sim import EnvConfig
+
+
+def save_checkpoint(path: str | Path, model: HeroModel, env_cfg: EnvConfig, **extra: Any) -> None:
+    """Write the model with its configs, atomically
+    (:func:`heronav.common.checkpoints.save_torch`)."""
+    payload = {
+        "format": "heronav.hero/1",
+        "hero": model.cfg.to_dict(),
+        "env": env_cfg.to_dict(),
+        "state_dict": model.state_dict(),
+        **extra,
+    }
+    save_torch(payload, path)
+
+
+WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
+"""Shipped HERO checkpoints (``hero-{l,g}-{crowd,env}.pt``)."""
+
+
+def shipped_checkpoint(kind: str, variant: str = "l") -> Path:
+    """The shipped model of a scenario kind (``crowd`` / ``crowd+env``) and variant (l / g)."""
+    if variant not in ("l", "g"):
+        raise ValueError(f"variant: {variant!r} is not one of ['l', 'g']")
+    if kind not in ("crowd", "crowd+env"):
+        raise ValueError(f"kind: {kind!r} is not one of ['crowd', 'crowd+env']")
+    path = WEIGHTS_DIR / f"hero-{variant}-{'crowd' if kind == 'crowd' else 'env'}.pt"
+    if not path.is_file():
+        shipped = sorted(p.name for p in WEIGHTS_DIR.glob("*.pt")) if WEIGHTS_DIR.is_dir() else []
+        raise FileNotFoundError(
+            f"no shipped HERO-{variant} model for {kind!r} ({path.name}); shipped: {shipped}; "
+            "pass --checkpoint"
+        )
+    return path
+
+
+def load_checkpoint(path: str | Path) -> tuple[HeroModel, EnvConfig, dict[str, Any]]:
+    """Read a checkpoint written by :func:`save_checkpoint` (``weights_only=True``)."""
+    payload = load_torch(path)
+    if not isinstance(payload, dict) or payload.get("format") != "heronav.hero/1":
+        raise ValueError(f"checkpoint: {path} is not a HERO checkpoint (format heronav.hero/1)")
+    cfg = HeroConfig.from_dict(payload["hero"])
+    env_cfg = EnvConfig.from_dict(payload["env"])
+    model = HeroModel(cfg, env_cfg)
+    model.load_state_dict(payload["state_dict"])
+    extra = {k: v for k, v in payload.items() if k not in ("hero", "env", "state_dict", "format")}
+    return model, env_cfg, extra
+
+
+__all__ = ["WEIGHTS_DIR", "load_checkpoint", "save_checkpoint", "shipped_checkpoint"]
