@@ -228,8 +228,6 @@ class Simulator:
         self._crowd_obstacles: ObstacleBatch | None = None
         self._par = kernel_params(cfg)
         self._radii_cache: tuple[np.ndarray, np.ndarray] | None = None
-        self._ei = np.arange(self.n_env)[:, None]
-        self._ni = np.arange(n)[None, :]
 
     # ------------------------------------------------------------------ layouts
 
@@ -427,29 +425,6 @@ class Simulator:
             self._crowd_obstacles = obstacles
         self._crowd_key = key
         return crowd
-
-    def steer_targets(self, state: WorldState) -> np.ndarray:
-        """Advance waypoint indices (in place) and return the ``(E, N, 2)`` steering targets.
-
-        An intermediate waypoint within ``arrival_m`` is passed; toward an intermediate waypoint
-        the target is pushed out along the same ray so the preferred speed stays v_pref
-        (CrowdNav's rule ``g - p`` would slow down within 1 m of every corner); the final goal
-        is the target itself (slowing down on arrival, as CrowdNav).
-        """
-        ei, ni = self._ei, self._ni
-        pos = state.ped_pos
-        arrive = self.cfg.crowd.arrival_m
-        cur = state.ped_wp[ei, ni, state.ped_wp_i]
-        inter = state.ped_wp_i < state.ped_wp_n - 1
-        adv = inter & (np.linalg.norm(cur - pos, axis=-1) < arrive)
-        if adv.any():
-            state.ped_wp_i += adv
-            cur = state.ped_wp[ei, ni, state.ped_wp_i]
-            inter = state.ped_wp_i < state.ped_wp_n - 1
-        d = cur - pos
-        dist = np.linalg.norm(d, axis=-1, keepdims=True)
-        push = np.maximum(1.0, self.cfg.crowd.v_pref / np.maximum(dist, 1e-9))
-        return np.where(inter[..., None], pos + d * push, cur)
 
     def step(
         self,
