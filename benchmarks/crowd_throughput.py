@@ -12,9 +12,17 @@ other processes on a shared machine distort the figures less than wall-clock tim
 * ``pyrvo loop``: plus setting preferred velocities from Python, as a simulator must;
 * ``heronav E=1``: ``Crowd.step()`` called once per step from Python (preferred velocities,
   ORCA and integration in one compiled call), contact guard off so both run plain ORCA;
-* ``heronav E=64``: the same call stepping the 64 scenarios as one batch of envs.
+* ``heronav E=64``: the same call stepping the 64 scenarios as one batch of envs;
+* ``orca_velocities``: the functional call of the README, called once per step from Python
+  for one env (preferred velocities and ``p <- p + v dt`` in NumPy between calls, untimed,
+  each call timed alone as ``doStep`` is), for the sizes of ``--call-sizes``.
 
-Usage: ``python benchmarks/crowd_throughput.py [--reps 7] [--sizes 5 10 20 50 100] [--json]``
+A second table gives, for those sizes, the microseconds per call of ``doStep``,
+``Crowd.step()`` (E=1) and ``orca_velocities``, and the latter two as ratios against
+``doStep``.
+
+Usage: ``python benchmarks/crowd_throughput.py [--reps 7] [--sizes 5 10 20 50 100]
+[--call-sizes 20] [--json]``
 """
 
 from __future__ import annotations
@@ -28,9 +36,9 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from heronav.crowd import Crowd, ObstacleSet, OrcaParams  # noqa: E402
+from heronav.crowd import Crowd, ObstacleSet, OrcaParams, orca_velocities  # noqa: E402
 from heronav.crowd.reference import have_pyrvo, rvo2_simulator  # noqa: E402
-from heronav.crowd.scenarios import circle_crossing, ring_of_rectangles  # noqa: E402
+from heronav.crowd.scenarios import circle_crossing, pref_toward, ring_of_rectangles  # noqa: E402
 
 PARAMS = OrcaParams(
     neighbor_dist=10.0, max_neighbors=10, time_horizon=5.0, time_horizon_obst=5.0, time_step=0.25
@@ -73,7 +81,22 @@ def time_heronav(starts, goals, obstacles) -> float:
     return time.thread_time() - t0
 
 
-def run(sizes, reps: int, seeds: int = BATCH) -> list[dict]:
+def time_orca_call(starts, goals, obstacles) -> float:
+    """``orca_velocities`` once per step: the thread time of the calls alone."""
+    n = len(starts)
+    pos, vel = starts.copy(), np.zeros((n, 2))
+    radii, vmax = np.full(n, 0.3), np.ones(n)
+    t_call = 0.0
+    for _ in range(STEPS):
+        pref = pref_toward(goals, pos)
+        t0 = time.thread_time()
+        vel = orca_velocities(pos, vel, pref, radii, vmax, obstacles, PARAMS)
+        t_call += time.thread_time() - t0
+        pos = pos + vel * PARAMS.time_step
+    return t_call
+
+
+def run(sizes, reps: int, seeds: int = BATCH, call_sizes=(20,)) -> list[dict]:
     rows = []
     for obstacles in (False, True):
         for n in sizes:
@@ -83,7 +106,10 @@ def run(sizes, reps: int, seeds: int = BATCH) -> list[dict]:
             b_goals = np.stack([c[1] for c in cases])
             time_heronav(b_starts[0], b_goals[0], obs)  # compile / load the cache untimed
             time_heronav(b_starts[:2], b_goals[:2], obs)
-            t = {"rvo_step": [], "rvo_loop": [], "single": [], "batch": []}
+            with_call = n in call_sizes
+            if with_call:
+                time_orca_call(b_starts[0], b_goals[0], obs)
+            t = {"rvo_step": [], "rvo_loop": [], "single": [], "batch": [], "call": []}
             for _ in range(reps):
                 if have_pyrvo():
                     rs, rl = np.sum([time_pyrvo(*c) for c in cases], axis=0)
@@ -93,8 +119,11 @@ def run(sizes, reps: int, seeds: int = BATCH) -> list[dict]:
                 t["rvo_loop"].append(rl)
                 t["single"].append(sum(time_heronav(c[0], c[1], obs) for c in cases))
                 t["batch"].append(time_heronav(b_starts, b_goals, obs))
-            med = {k: float(np.median(v)) for k, v in t.items()}
+                if with_call:
+                    t["call"].append(sum(time_orca_call(c[0], c[1], obs) for c in cases))
+            med = {k: float(np.median(v)) if v else np.nan for k, v in t.items()}
             work = seeds * n * STEPS
+            calls = seeds * STEPS
             row = {
                 "obstacles": 4 * len(cases[0][2]),
                 "n": n,
@@ -106,6 +135,12 @@ def run(sizes, reps: int, seeds: int = BATCH) -> list[dict]:
             }
             row["ratio_single"] = row["heronav_single"] / row["pyrvo_step"]
             row["ratio_batch"] = row["heronav_batch"] / row["pyrvo_step"]
+            if with_call:
+                row["orca_call"] = work / med["call"]
+                row["ratio_call"] = row["orca_call"] / row["pyrvo_step"]
+                row["us_pyrvo_step"] = med["rvo_step"] / calls * 1e6
+                row["us_single"] = med["single"] / calls * 1e6
+                row["us_call"] = med["call"] / calls * 1e6
             rows.append(row)
     return rows
 
@@ -115,11 +150,18 @@ def main() -> None:
     ap.add_argument("--reps", type=int, default=7)
     ap.add_argument("--sizes", type=int, nargs="+", default=[5, 10, 20, 50, 100])
     ap.add_argument("--seeds", type=int, default=BATCH, help="scenarios (= batch size E)")
+    ap.add_argument(
+        "--call-sizes",
+        type=int,
+        nargs="*",
+        default=[20],
+        help="sizes (among --sizes) that also time orca_velocities called once per step",
+    )
     ap.add_argument("--json", action="store_true", help="print the rows as JSON")
     args = ap.parse_args()
     if not have_pyrvo():
         print("pyrvo is not installed: ratios are NaN (pip install --no-deps pyrvo==0.4.3)")
-    rows = run(args.sizes, args.reps, args.seeds)
+    rows = run(args.sizes, args.reps, args.seeds, tuple(args.call_sizes))
     if args.json:
         print(json.dumps(rows, indent=1))
         return
@@ -134,6 +176,20 @@ def main() -> None:
             f"{r['obstacles']:>4} {r['n']:>4} {r['pyrvo_step']:>13,.0f} {r['pyrvo_loop']:>11,.0f} "
             f"{r['heronav_single']:>12,.0f} {r['heronav_batch']:>13,.0f} "
             f"{r['ratio_single']:>9.2f}x {r['ratio_batch']:>10.2f}x"
+        )
+    call_rows = [r for r in rows if "orca_call" in r]
+    if not call_rows:
+        return
+    print()
+    print("once per step from Python, one env: microseconds per call and ratios against doStep")
+    print(
+        f"{'segs':>4} {'N':>4} {'doStep us':>10} {'Crowd.step us':>14} "
+        f"{'orca_velocities us':>19} {'Crowd.step/pyrvo':>17} {'orca_velocities/pyrvo':>22}"
+    )
+    for r in call_rows:
+        print(
+            f"{r['obstacles']:>4} {r['n']:>4} {r['us_pyrvo_step']:>10.2f} {r['us_single']:>14.2f} "
+            f"{r['us_call']:>19.2f} {r['ratio_single']:>16.2f}x {r['ratio_call']:>21.2f}x"
         )
 
 

@@ -1,17 +1,43 @@
-"""Public ORCA entry points: validated arrays in, new velocities out (one env or a batch)."""
+"""Public ORCA entry points: validated arrays in, new velocities out (one env or a batch).
+
+:func:`orca_velocities` is one compiled call (:func:`_kernel`) per call from Python: the
+call checks the shapes and values of the agent arrays it is handed as they are, fills work
+buffers kept per shape of ``positions`` (:class:`_CallPlan`) and runs the ORCA kernel of
+:mod:`heronav.crowd.kernel`; Python only picks the buffers, and copies arguments that are not
+C-contiguous float64 (bool for the masks) arrays. Bad input is named in Python, by the checks
+that :func:`prepare_agents` (used by :func:`step` and :class:`~heronav.crowd.crowd.Crowd`)
+runs too.
+"""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
+from numba import njit, types
 
 from heronav.crowd.contact import guard_contacts
-from heronav.crowd.kernel import orca_batch, successor_meets
+from heronav.crowd.kernel import (
+    OBS_I_COLS,
+    _scratch,
+    env_velocities,
+    orca_batch,
+    scratch_sizes,
+    successor_meets,
+)
 from heronav.crowd.obstacles import ObstacleSet
 from heronav.crowd.params import OrcaParams
+
+OBS_HEADER = 5
+"""Length of the header of :attr:`PackedObstacles.call_buffer`."""
+PLAN_HEADER = 5
+"""Length of the header of a :class:`_CallPlan`'s buffer."""
+
+_UNPACKED = np.concatenate([np.zeros(OBS_HEADER), [math.nan]]).view(np.int64)
+"""A call buffer for no obstacle range (no range equals NaN): the first call packs."""
 
 
 @dataclass(frozen=True)
@@ -25,7 +51,8 @@ class PackedObstacles:
       meet in the tree (:func:`heronav.crowd.kernel.successor_meets`);
     * ``grid_f[l] = (origin_x, origin_y, cell)``, ``grid_i[l] = (ncols, nrows, ptr_offset)``:
       layout ``l``'s cell grid, whose cell ``k`` lists ``cell_items[cell_ptr[off + k]:
-      cell_ptr[off + k + 1]]``; ``max_cand`` is the longest list.
+      cell_ptr[off + k + 1]]``; ``max_cand`` is the longest list; the cells list every edge
+      within ``range_m`` of any of their points.
     """
 
     obs_f: np.ndarray
@@ -35,10 +62,22 @@ class PackedObstacles:
     cell_ptr: np.ndarray
     cell_items: np.ndarray
     max_cand: int
+    range_m: float = math.nan
 
     @property
     def kernel_args(self) -> tuple:
         return (self.obs_f, self.obs_i, self.grid_f, self.grid_i, self.cell_ptr, self.cell_items)
+
+    @cached_property
+    def call_buffer(self) -> np.ndarray:
+        """The arrays in one int64 buffer for :func:`_velocities_core`: ``(V, L, P, I,
+        max_cand)``, the float64 bits of ``(range_m, obs_f, grid_f)``, then ``obs_i, grid_i,
+        cell_ptr, cell_items``, each array flattened."""
+        head = [self.obs_f.shape[0], self.grid_f.shape[0], self.cell_ptr.size]
+        head += [self.cell_items.size, self.max_cand]
+        floats = np.concatenate([[self.range_m], self.obs_f.ravel(), self.grid_f.ravel()])
+        ints = [self.obs_i.ravel(), self.grid_i.ravel(), self.cell_ptr, self.cell_items]
+        return np.concatenate([np.array(head, dtype=np.int64), floats.view(np.int64), *ints])
 
 
 def pack_obstacles(sets: Sequence[ObstacleSet], range_m: float) -> PackedObstacles:
@@ -86,6 +125,7 @@ def pack_obstacles(sets: Sequence[ObstacleSet], range_m: float) -> PackedObstacl
         np.ascontiguousarray(np.concatenate(ptrs), dtype=np.int64),
         np.ascontiguousarray(np.concatenate(items), dtype=np.int64),
         max_cand,
+        float(range_m),
     )
 
 
@@ -107,6 +147,8 @@ class ObstacleBatch:
         if np.any(self.env_layout >= len(self.sets)):
             raise ValueError(f"env_layout refers to a layout >= {len(self.sets)}")
         self._packed: dict[float, PackedObstacles] = {}
+        # the call buffer orca_velocities tries first: that of the range it used last
+        self._call_buffer = _UNPACKED
 
     def packed(self, range_m: float) -> PackedObstacles:
         key = float(range_m)
@@ -116,16 +158,8 @@ class ObstacleBatch:
 
 
 _EMPTY = ObstacleSet([])
-
-
-def _as_array(name: str, value, shape_tail: tuple[int, ...], lead: tuple[int, ...]) -> np.ndarray:
-    arr = np.asarray(value, dtype=np.float64)
-    want = lead + shape_tail
-    if arr.shape != want:
-        raise ValueError(f"{name}: expected shape {want}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: values must be finite (found NaN or inf)")
-    return np.ascontiguousarray(arr)
+_OPEN = ObstacleBatch([_EMPTY], np.zeros(1, dtype=np.int64))
+"""The batch of open space (no obstacles) for every env."""
 
 
 def orca_velocities(
@@ -146,6 +180,12 @@ def orca_velocities(
     Implements RVO2's ``doStep`` velocity computation (``notes/orca.md``) with the paper's
     Nash-equilibrium split (section 4.3, Eq. 3-4) when ``responsibility`` is given.
 
+    C-contiguous, writeable float64 arrays (bool for the masks) go to the compiled call as
+    they are, and it checks their shapes and values; other arguments are copied into such
+    arrays first. Work buffers are kept per shape of ``positions``, the packed obstacles of an
+    ``ObstacleSet`` or an ``ObstacleBatch`` per obstacle range; a sequence of sets is packed
+    on every call.
+
     Args:
         positions, velocities, pref_velocities: ``(N, 2)`` or ``(E, N, 2)``.
         radii, max_speeds: ``(N,)`` or ``(E, N)``, radii > 0, speeds >= 0.
@@ -159,18 +199,429 @@ def orca_velocities(
             enter anyone's neighbour set but still compute their own velocity.
 
     Returns:
-        New velocities, the shape of ``positions``.
+        New velocities, a new array of the shape of ``positions``.
 
     Raises:
-        ValueError: wrong shapes, non-finite values, non-positive radii, negative speeds, or
-            responsibilities outside [0, 1]; the message names the argument.
+        ValueError: wrong shapes, non-finite values, non-positive radii, negative speeds,
+            responsibilities outside [0, 1], or an ``env_layout`` that does not fit the
+            obstacles; the message names the argument, what was found and what was expected.
     """
+    params_f = _DEFAULT_PARAMS_F if params is None else _call_params(params)
+    plan = _plans.get(getattr(positions, "shape", None))
+    if plan is None:
+        plan = _new_plan(np.shape(positions))
+    if obstacles is None:
+        batch_obs = _OPEN
+        env_layout = plan.zero_layout
+    elif type(obstacles) is ObstacleSet:
+        batch_obs = getattr(obstacles, "_shared_batch", None) or _shared_batch(obstacles)
+        env_layout = plan.zero_layout
+    else:
+        batch_obs = _resolve_obstacles(obstacles, plan.n_env)
+        env_layout = _env_layout(batch_obs, plan.n_env)
+    use_alpha = responsibility is not None
+    alpha = responsibility if use_alpha else plan.no_alpha
+    act = plan.all_true if active is None else active
+    vis = plan.all_true if visible is None else visible
+    out = np.empty(plan.shape)
+    try:
+        status = plan.kernel(
+            positions, velocities, pref_velocities, radii, max_speeds, alpha, act, vis,
+            use_alpha, env_layout, params_f, batch_obs._call_buffer, plan.buf, out,
+        )  # fmt: skip
+    except (TypeError, ValueError):  # not all of the kernel's array types
+        status = None
+    else:
+        if status == _DONE:
+            return out
+    agents = (positions, velocities, pref_velocities, radii, max_speeds, alpha, act, vis)
+    if status is None:  # copies that are
+        agents = _converted(agents, use_alpha)
+        env_layout = np.array(env_layout, dtype=np.int64, order="C")
+        status = plan.kernel(
+            *agents, use_alpha, env_layout, params_f, batch_obs._call_buffer, plan.buf, out
+        )
+    if status != _DONE:
+        _settle(status, plan, agents, use_alpha, env_layout, params_f, batch_obs, out)
+    return out
+
+
+_F64 = np.dtype(np.float64)
+_BOOL = np.dtype(np.bool_)
+_DONE = 0.0
+_BAD_VALUES = -1.0
+_BAD_LAYOUT = -2.0
+_SMALL_WORK = -3.0
+_BAD_SHAPES = -4.0
+_MAX_PLANS = 16
+
+
+def _settle(status, plan, agents, use_alpha, env_layout, params_f, batch_obs, out) -> None:
+    """Act on a kernel status other than ``_DONE`` (pack the obstacles for the range the
+    agents need, grow the work buffers, or raise for bad input) and call again until done."""
+    for _ in range(8):
+        if status > 0.0:  # the obstacle range of these agents: its cell lists
+            batch_obs._call_buffer = batch_obs.packed(status).call_buffer
+        elif status == _SMALL_WORK:
+            max_cand = int(batch_obs._call_buffer[4])
+            plan.resize(*scratch_sizes(max_cand, int(params_f[5]), plan.n_agents))
+        elif status == _BAD_LAYOUT:
+            raise ValueError(
+                f"obstacles: env_layout {env_layout.tolist()} does not give every one of the "
+                f"{plan.n_env} envs a layout index in [0, {len(batch_obs.sets)}) (the "
+                "ObstacleBatch's sets)"
+            )
+        else:
+            _raise_bad_agents(agents, use_alpha, status)
+        status = plan.kernel(
+            *agents, use_alpha, env_layout, params_f, batch_obs._call_buffer, plan.buf, out
+        )
+        if status == _DONE:
+            return
+    raise RuntimeError("orca_velocities: the obstacle and work buffers did not settle")
+
+
+def _converted(agents: tuple, use_alpha: bool) -> tuple:
+    """:func:`orca_velocities`'s agent arrays copied into the kernel's array types, their
+    shapes checked (ValueError naming the first that does not fit)."""
+    floats = tuple(np.array(a, dtype=_F64, order="C") for a in agents[:6])
+    converted = floats + tuple(np.array(a, dtype=_BOOL, order="C") for a in agents[6:])
+    _raise_bad_agents(converted, use_alpha, _BAD_SHAPES)
+    return converted
+
+
+def _raise_bad_agents(agents: tuple, use_alpha: bool, status: float) -> None:
+    """Raise the ValueError for agent arrays that the kernel turned down; return if it was
+    for their shapes (``_BAD_SHAPES``) and these fit."""
+    shapes = [np.shape(a) for a in agents]
+    if not use_alpha:
+        shapes[5] = None
+    _agent_shapes(*shapes)
+    if status == _BAD_SHAPES:
+        return
+    pos, vel, pref, rad, vmax, alpha = (np.asarray(a) for a in agents[:6])
+    _check_values(pos, vel, pref, rad, vmax, alpha if use_alpha else None)
+    raise ValueError("orca_velocities: a value is not finite or out of range")
+
+
+class _CallPlan:
+    """:func:`orca_velocities`'s work buffers for one shape of ``positions``.
+
+    ``buf`` (int64) holds ``(E, N, nf, ni, nb)``, ``nb_order`` (``nb_order[e, i]`` lists
+    agent i's others, last sorted by their distance, :func:`_velocities_core`), ``ni`` ints of
+    work, then the float64 bits of ``agent_f`` and of ``nf`` floats of work, then ``nb``
+    words of the bool ``flags`` ``(E, N, 2)``. Its contents are written by the compiled call
+    alone, which holds the GIL (:meth:`resize` makes a new buffer): concurrent calls cannot
+    interleave on them.
+    """
+
+    def __init__(self, shape: tuple[int, ...]):
+        single, n_env, n_agents = _agent_shapes(shape, *(None,) * 7)
+        self.shape = shape
+        self.n_env = n_env
+        self.n_agents = n_agents
+        self.kernel = _kernel(single)
+        lead = shape[:-1]
+        self.all_true = np.ones(lead, dtype=np.bool_)
+        self.no_alpha = np.zeros((1,) * (len(lead) + 1))
+        self.zero_layout = np.zeros(n_env, dtype=np.int64)
+        m = max(n_agents - 1, 0)
+        t = np.arange(m)
+        others = t[None, :] + (t[None, :] >= np.arange(n_agents)[:, None])
+        self._nb_order = np.broadcast_to(others, (n_env, n_agents, m)).ravel()
+        self.resize(0, 0)
+
+    def resize(self, nf: int, ni: int) -> None:
+        """A new buffer with ``nf`` floats and ``ni`` ints of work (neighbour orders kept)."""
+        e, n = self.n_env, self.n_agents
+        k = self._nb_order.size
+        nb = -(-2 * e * n // 8)
+        buf = np.zeros(PLAN_HEADER + k + ni + 3 * e * n + nf + nb, dtype=np.int64)
+        buf[:PLAN_HEADER] = (e, n, nf, ni, nb)
+        buf[PLAN_HEADER : PLAN_HEADER + k] = self._nb_order
+        self._nb_order = buf[PLAN_HEADER : PLAN_HEADER + k]
+        self.buf = buf
+
+
+_plans: dict[tuple, _CallPlan] = {}
+
+
+def _new_plan(shape: tuple) -> _CallPlan:
+    """A plan for ``positions`` of this shape (ValueError if it is not ``(N, 2)`` or
+    ``(E, N, 2)``), kept for the next calls."""
+    shape = tuple(int(d) for d in shape)
+    plan = _plans.get(shape)
+    if plan is None:
+        plan = _CallPlan(shape)
+        if len(_plans) >= _MAX_PLANS:
+            _plans.pop(next(iter(_plans)))
+        _plans[shape] = plan
+    return plan
+
+
+def _call_params(params) -> np.ndarray:
+    """:func:`params_array` and ``max_neighbors`` for :func:`_velocities_core` (the last
+    object's are kept)."""
+    global _last_params
+    last = _last_params
+    if last[0] is params:
+        return last[1]
     params = _check_params(params)
-    ag = prepare_agents(
-        positions, velocities, pref_velocities, radii, max_speeds, responsibility, active, visible
+    arr = np.append(params_array(params), float(params.max_neighbors))
+    _last_params = (params, arr)
+    return arr
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _index_order(e, nb_order):
+    """``nb_order[e, i]``: the agents other than i, by index."""
+    n = nb_order.shape[1]
+    for i in range(n):
+        t = 0
+        for j in range(n):
+            if j != i:
+                nb_order[e, i, t] = j
+                t += 1
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _ties_by_index(e, dist, flags, nb_order, nd_sq, max_neighbors):
+    """Whether, for every active agent i of env ``e``, the equidistant agents among its
+    selected neighbours, and those tied with them, stand in ``nb_order[e, i]`` by index.
+
+    ``nb_order[e, i]`` is sorted by ``dist[i]`` (:func:`heronav.crowd.kernel.
+    _ordered_neighbours`), and its first ``max_neighbors`` within ``nd_sq`` are i's
+    neighbours; with ties by index they are those of a fresh selection
+    (:func:`heronav.crowd.kernel._selected_neighbours`, the first of equals first)."""
+    if max_neighbors == 0:
+        return True
+    for i in range(dist.shape[0]):
+        if not flags[e, i, 0]:
+            continue
+        for t in range(1, nb_order.shape[2]):
+            a = nb_order[e, i, t - 1]
+            d = dist[i, a]
+            if not d < nd_sq:
+                break
+            b = nb_order[e, i, t]
+            if dist[i, b] == d:
+                if b < a:
+                    return False
+            elif t >= max_neighbors:  # the runs from t on are not selected
+                break
+    return True
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _velocities_core(
+    pos,
+    vel,
+    pref,
+    radii,
+    speeds,
+    alpha,
+    active,
+    visible,
+    use_alpha,
+    env_layout,
+    params_f,
+    obs_buf,
+    buf,
+    out,
+):
+    """:func:`orca_velocities`'s compiled part on ``(E, N, ...)`` agent arrays: check the
+    shapes and values, fill the buffers, run ORCA.
+
+    ``buf`` is a :class:`_CallPlan`'s, ``obs_buf`` a :attr:`PackedObstacles.call_buffer`;
+    ``params_f`` is :func:`params_array` followed by ``max_neighbors``. Returns ``_DONE`` once
+    ``out`` holds the new velocities, else, having computed nothing: ``_BAD_SHAPES``,
+    ``_BAD_VALUES`` (a non-finite value, a radius <= 0, a speed < 0, a responsibility outside
+    [0, 1]), the obstacle range these agents need (> 0, as radii are) when ``obs_buf`` is for
+    another, ``_BAD_LAYOUT`` (an env's layout index outside ``obs_buf``), or ``_SMALL_WORK``
+    when the work buffers are shorter than :func:`heronav.crowd.kernel.scratch_sizes`.
+
+    Neighbour selection uses the history in ``nb_order`` (the insertion sort of
+    :func:`heronav.crowd.kernel._ordered_neighbours`, nearly free when agents moved little
+    since the last call); where that leaves equidistant neighbours out of index order
+    (:func:`_ties_by_index`), the env is computed again from index order. The result is
+    therefore exactly that of a fresh selection (:func:`heronav.crowd.kernel.orca_batch`),
+    whatever the history holds.
+    """
+    e = buf[0]
+    n = buf[1]
+    nf = buf[2]
+    ni = buf[3]
+    nb = buf[4]
+    m = max(n - 1, 0)
+    lead = (e, n)
+    if (
+        pos.shape != (e, n, 2)
+        or vel.shape != pos.shape
+        or pref.shape != pos.shape
+        or out.shape != pos.shape
+        or radii.shape != lead
+        or speeds.shape != lead
+        or active.shape != lead
+        or visible.shape != lead
+        or (use_alpha and alpha.shape != (e, n, n))
+    ):
+        return _BAD_SHAPES
+    if env_layout.shape[0] != e:
+        return _BAD_LAYOUT
+    if e * n == 0:
+        return _DONE
+    # -- values (orca_velocities finds and names a bad one)
+    max_r = 0.0
+    max_s = 0.0
+    for k in range(e):
+        for i in range(n):
+            r = radii[k, i]
+            s = speeds[k, i]
+            if not (
+                math.isfinite(pos[k, i, 0])
+                and math.isfinite(pos[k, i, 1])
+                and math.isfinite(vel[k, i, 0])
+                and math.isfinite(vel[k, i, 1])
+                and math.isfinite(pref[k, i, 0])
+                and math.isfinite(pref[k, i, 1])
+                and 0.0 < r < math.inf
+                and 0.0 <= s < math.inf
+            ):
+                return _BAD_VALUES
+            max_r = max(max_r, r)
+            max_s = max(max_s, s)
+    if use_alpha:
+        for k in range(e):
+            for i in range(n):
+                for j in range(n):
+                    if not 0.0 <= alpha[k, i, j] <= 1.0:
+                        return _BAD_VALUES
+    # -- obstacles: the cell lists for the range of these agents (as _range_key)
+    v = obs_buf[0]
+    n_lay = obs_buf[1]
+    n_ptr = obs_buf[2]
+    n_items = obs_buf[3]
+    max_cand = obs_buf[4]
+    o = OBS_HEADER
+    obs_floats = obs_buf[o : o + 1 + 5 * v + 3 * n_lay].view(np.float64)
+    range_m = np.ceil((params_f[2] * max_s + max_r) * 2.0) / 2.0
+    if range_m != obs_floats[0]:
+        return range_m
+    for k in range(e):
+        if env_layout[k] < 0 or env_layout[k] >= n_lay:
+            return _BAD_LAYOUT
+    max_neighbors = int(params_f[5])
+    need_f, need_i = scratch_sizes(max_cand, max_neighbors, n)
+    if need_f > nf or need_i > ni:
+        return _SMALL_WORK
+    obs_f = obs_floats[1 : 1 + 5 * v].reshape((v, 5))
+    grid_f = obs_floats[1 + 5 * v :].reshape((n_lay, 3))
+    o += 1 + 5 * v + 3 * n_lay
+    obs_i = obs_buf[o : o + OBS_I_COLS * v].reshape((v, OBS_I_COLS))
+    o += OBS_I_COLS * v
+    grid_i = obs_buf[o : o + 3 * n_lay].reshape((n_lay, 3))
+    o += 3 * n_lay
+    cell_ptr = obs_buf[o : o + n_ptr]
+    cell_items = obs_buf[o + n_ptr : o + n_ptr + n_items]
+    # -- agents
+    o = PLAN_HEADER
+    nb_order = buf[o : o + e * n * m].reshape((e, n, m))
+    o += e * n * m
+    work_i = buf[o : o + ni]
+    o += ni
+    floats = buf[o : o + 3 * e * n + nf].view(np.float64)
+    agent_f = floats[: 3 * e * n].reshape((e, n, 3))
+    work_f = floats[3 * e * n :]
+    o += 3 * e * n + nf
+    flags = buf[o : o + nb].view(np.bool_)[: 2 * e * n].reshape((e, n, 2))
+    for k in range(e):
+        for i in range(n):
+            agent_f[k, i, 0] = radii[k, i]
+            agent_f[k, i, 1] = speeds[k, i]
+            agent_f[k, i, 2] = speeds[k, i]
+            flags[k, i, 0] = active[k, i]
+            flags[k, i, 1] = visible[k, i]
+    scratch = _scratch(max_cand, max_neighbors, n, work_f, work_i)
+    dist = scratch[7]
+    nd_sq = params_f[0] * params_f[0]
+    for k in range(e):
+        for attempt in range(2):
+            env_velocities(
+                k,
+                pos,
+                vel,
+                pref,
+                agent_f,
+                flags,
+                alpha,
+                use_alpha,
+                env_layout[k],
+                obs_f,
+                obs_i,
+                grid_f,
+                grid_i,
+                cell_ptr,
+                cell_items,
+                params_f,
+                max_neighbors,
+                nb_order,
+                True,
+                scratch,
+                out,
+            )
+            if attempt == 1 or _ties_by_index(k, dist, flags, nb_order, nd_sq, max_neighbors):
+                break
+            _index_order(k, nb_order)
+    return _DONE
+
+
+def _velocities_single(
+    pos, vel, pref, radii, speeds, alpha, active, visible, use_alpha, env_layout, params_f,
+    obs_buf, buf, out,
+):  # fmt: skip
+    """:func:`_velocities_core` for one env: ``(N, ...)`` agent arrays (compiled by
+    :func:`_kernel`)."""
+    return _velocities_core(
+        pos[None], vel[None], pref[None], radii[None], speeds[None], alpha[None], active[None],
+        visible[None], use_alpha, env_layout, params_f, obs_buf, buf, out[None],
+    )  # fmt: skip
+
+
+def _velocities_batch(
+    pos, vel, pref, radii, speeds, alpha, active, visible, use_alpha, env_layout, params_f,
+    obs_buf, buf, out,
+):  # fmt: skip
+    """:func:`_velocities_core` for a batch: ``(E, N, ...)`` agent arrays (compiled by
+    :func:`_kernel`)."""
+    return _velocities_core(
+        pos, vel, pref, radii, speeds, alpha, active, visible, use_alpha, env_layout, params_f,
+        obs_buf, buf, out,
+    )  # fmt: skip
+
+
+def _signature(single: bool):
+    """The one signature :func:`_kernel` compiles: C-contiguous writeable arrays."""
+    f1, f2, f3 = types.float64[::1], types.float64[:, ::1], types.float64[:, :, ::1]
+    b1, b2 = types.boolean[::1], types.boolean[:, ::1]
+    i1 = types.int64[::1]
+    vec, per_agent, pair, mask = (f2, f1, f2, b1) if single else (f3, f2, f3, b2)
+    return types.float64(
+        vec, vec, vec, per_agent, per_agent, pair, mask, mask, types.boolean, i1, f1, i1, i1, vec
     )
-    out = _velocities(ag, obstacles, params)
-    return out[0] if ag.single else out
+
+
+_kernels: dict[bool, object] = {}
+
+
+def _kernel(single: bool):
+    """The compiled entry for one env or for a batch, compiled for :func:`_signature` alone on
+    first use: arguments of other types raise TypeError instead of compiling anew."""
+    kernel = _kernels.get(single)
+    if kernel is None:
+        py_func = _velocities_single if single else _velocities_batch
+        kernel = njit([_signature(single)], cache=True, error_model="numpy")(py_func)
+        _kernels[single] = kernel
+    return kernel
 
 
 def _velocities(ag: Agents, obstacles, params: OrcaParams) -> np.ndarray:
@@ -197,7 +648,7 @@ def _velocities(ag: Agents, obstacles, params: OrcaParams) -> np.ndarray:
 
 def _resolve_obstacles(obstacles, n_env: int) -> ObstacleBatch:
     if obstacles is None:
-        return _shared_batch(_EMPTY)
+        return _OPEN
     if isinstance(obstacles, ObstacleBatch):
         return obstacles
     if isinstance(obstacles, ObstacleSet):
@@ -205,10 +656,17 @@ def _resolve_obstacles(obstacles, n_env: int) -> ObstacleBatch:
     return ObstacleBatch(list(obstacles))
 
 
+_ZERO_LAYOUTS: dict[int, np.ndarray] = {}
+
+
 def _env_layout(batch_obs: ObstacleBatch, n_env: int) -> np.ndarray:
+    """The batch's layout index of every env, read-only for the caller (all zeros, shared,
+    where one layout serves every env)."""
     env_layout = batch_obs.env_layout
     if env_layout.shape[0] == 1 and n_env != 1:
-        env_layout = np.zeros(n_env, dtype=np.int64)
+        env_layout = _ZERO_LAYOUTS.get(n_env)
+        if env_layout is None:
+            env_layout = _ZERO_LAYOUTS.setdefault(n_env, np.zeros(n_env, dtype=np.int64))
     if env_layout.shape[0] != n_env:
         raise ValueError(
             f"obstacles: {env_layout.shape[0]} layouts given for {n_env} envs (expected one "
@@ -235,6 +693,11 @@ def params_array(params: OrcaParams, contact_slack_m: float = 1e-3) -> np.ndarra
             contact_slack_m,
         ]
     )
+
+
+_DEFAULT_PARAMS = OrcaParams()
+_DEFAULT_PARAMS_F = np.append(params_array(_DEFAULT_PARAMS), float(_DEFAULT_PARAMS.max_neighbors))
+_last_params: tuple = (_DEFAULT_PARAMS, _DEFAULT_PARAMS_F)
 
 
 def _shared_batch(obstacles: ObstacleSet) -> ObstacleBatch:
@@ -275,79 +738,101 @@ def prepare_agents(
     pref_speeds=None,
 ) -> Agents:
     """Validate and batch agent arrays; ``ValueError`` names the offending argument."""
-    pos0 = np.asarray(positions)
-    if pos0.ndim == 2:
-        single = True
-        lead = (1, pos0.shape[0])
-    elif pos0.ndim == 3:
-        single = False
-        lead = pos0.shape[:2]
-    else:
-        raise ValueError(f"positions: expected shape (N, 2) or (E, N, 2), got {pos0.shape}")
-    if pos0.shape[-1] != 2:
-        raise ValueError(f"positions: expected a last axis of size 2, got shape {pos0.shape}")
+    pos, vel, pref, rad, vmax = (
+        np.asarray(a, dtype=np.float64)
+        for a in (positions, velocities, pref_velocities, radii, max_speeds)
+    )
+    alpha = None if responsibility is None else np.asarray(responsibility, dtype=np.float64)
+    act = None if active is None else np.asarray(active)
+    vis = None if visible is None else np.asarray(visible)
+    single, n_env, n_agents = _agent_shapes(
+        *(None if a is None else a.shape for a in (pos, vel, pref, rad, vmax, alpha, act, vis))
+    )
+    _check_values(pos, vel, pref, rad, vmax, alpha)
+    pspeed = vmax
+    if pref_speeds is not None:
+        pspeed = np.asarray(pref_speeds, dtype=np.float64)
+        if pspeed.shape != rad.shape:
+            raise ValueError(
+                f"pref_speeds: expected shape {rad.shape} (one per agent of positions "
+                f"{pos.shape}), got {pspeed.shape}"
+            )
+        _require("pref_speeds", pspeed, np.isfinite(pspeed) & (pspeed >= 0), "finite speeds >= 0")
+    lead = (n_env, n_agents)
 
-    def batch(name, value, tail):
-        arr = np.asarray(value)
-        if single:
-            arr = arr[None]
-        return _as_array(name, arr, tail, lead)
+    def batch(arr, tail=()):
+        return np.ascontiguousarray(arr.reshape(lead + tail))
 
-    pos = batch("positions", positions, (2,))
-    vel = batch("velocities", velocities, (2,))
-    pref = batch("pref_velocities", pref_velocities, (2,))
-    rad = batch("radii", radii, ())
-    vmax = batch("max_speeds", max_speeds, ())
-    if np.any(rad <= 0):
-        raise ValueError("radii: every radius must be > 0")
-    if np.any(vmax < 0):
-        raise ValueError("max_speeds: every max speed must be >= 0")
+    def mask(arr):
+        return np.ones(lead, dtype=np.bool_) if arr is None else batch(arr.astype(np.bool_))
 
-    def mask(name, value):
-        if value is None:
-            return np.ones(lead, dtype=np.bool_)
-        arr = np.asarray(value)
-        if single:
-            arr = arr[None]
-        if arr.shape != lead:
-            raise ValueError(f"{name}: expected shape {lead if not single else lead[1:]}")
-        return np.ascontiguousarray(arr.astype(np.bool_))
-
-    act = mask("active", active)
-    vis = mask("visible", visible)
-
-    if responsibility is None:
-        alpha = np.zeros((1, 1, 1))
-        use_alpha = False
-    else:
-        alpha = np.asarray(responsibility, dtype=np.float64)
-        if single:
-            alpha = alpha[None]
-        want = lead + (lead[1],)
-        if alpha.shape != want:
-            raise ValueError(f"responsibility: expected shape {want[1:] if single else want}")
-        if not np.all(np.isfinite(alpha)) or np.any(alpha < 0) or np.any(alpha > 1):
-            raise ValueError("responsibility: values must lie in [0, 1]")
-        alpha = np.ascontiguousarray(alpha)
-        use_alpha = True
-
-    pspeed = vmax if pref_speeds is None else batch("pref_speeds", pref_speeds, ())
-    if np.any(pspeed < 0):
-        raise ValueError("pref_speeds: every preferred speed must be >= 0")
     return Agents(
         single,
-        pos,
-        vel,
-        pref,
-        np.ascontiguousarray(np.stack([rad, vmax, pspeed], axis=-1)),
-        np.ascontiguousarray(np.stack([act, vis], axis=-1)),
-        alpha,
-        use_alpha,
+        batch(pos, (2,)),
+        batch(vel, (2,)),
+        batch(pref, (2,)),
+        np.ascontiguousarray(np.stack([batch(rad), batch(vmax), batch(pspeed)], axis=-1)),
+        np.ascontiguousarray(np.stack([mask(act), mask(vis)], axis=-1)),
+        np.zeros((1, 1, 1)) if alpha is None else batch(alpha, (n_agents,)),
+        alpha is not None,
     )
 
 
+def _agent_shapes(
+    positions, velocities, pref_velocities, radii, max_speeds, responsibility, active, visible
+) -> tuple[bool, int, int]:
+    """``(single, E, N)`` of agent arrays of these shapes (None: an optional one not given).
+
+    Raises:
+        ValueError: naming the first argument whose shape does not fit, the shape found and
+            the one expected.
+    """
+    if len(positions) not in (2, 3) or positions[-1] != 2:
+        raise ValueError(f"positions: expected shape (N, 2) or (E, N, 2), got {positions}")
+    lead = tuple(positions[:-1])
+    single = len(lead) == 1
+    n_env, n_agents = (1, lead[0]) if single else lead
+    per_agent = f"one per agent of positions {tuple(positions)}"
+    expected = [
+        ("velocities", velocities, tuple(positions), "like positions"),
+        ("pref_velocities", pref_velocities, tuple(positions), "like positions"),
+        ("radii", radii, lead, per_agent),
+        ("max_speeds", max_speeds, lead, per_agent),
+        ("responsibility", responsibility, lead + (n_agents,), f"a row and column {per_agent}"),
+        ("active", active, lead, per_agent),
+        ("visible", visible, lead, per_agent),
+    ]
+    for name, got, want, what in expected:
+        if got is not None and tuple(got) != want:
+            raise ValueError(f"{name}: expected shape {want} ({what}), got {tuple(got)}")
+    return single, int(n_env), int(n_agents)
+
+
+def _check_values(pos, vel, pref, radii, max_speeds, alpha) -> None:
+    """Raise ValueError naming the first argument holding a value ORCA cannot take."""
+    _require("positions", pos, np.isfinite(pos), "finite values")
+    _require("velocities", vel, np.isfinite(vel), "finite values")
+    _require("pref_velocities", pref, np.isfinite(pref), "finite values")
+    _require("radii", radii, np.isfinite(radii) & (radii > 0), "finite radii > 0")
+    _require(
+        "max_speeds", max_speeds, np.isfinite(max_speeds) & (max_speeds >= 0), "finite speeds >= 0"
+    )
+    if alpha is not None:
+        _require("responsibility", alpha, (alpha >= 0) & (alpha <= 1), "values in [0, 1]")
+
+
+def _require(name: str, arr: np.ndarray, ok: np.ndarray, expected: str) -> None:
+    if not np.all(ok):
+        bad = np.argwhere(~ok)
+        where = tuple(int(i) for i in bad[0])
+        raise ValueError(
+            f"{name}: expected {expected}, found {float(arr[where])!r} at index {where} "
+            f"({len(bad)} of {arr.size} values)"
+        )
+
+
 def _check_params(params) -> OrcaParams:
-    params = OrcaParams() if params is None else params
+    params = _DEFAULT_PARAMS if params is None else params
     if not isinstance(params, OrcaParams):
         raise ValueError(f"params must be an OrcaParams, got {type(params).__name__}")
     return params
