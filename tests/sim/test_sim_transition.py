@@ -14,9 +14,11 @@ from heronav.sim import (
     OUTCOME_RUNNING,
     OUTCOME_SUCCESS,
     OUTCOME_TIMEOUT,
+    ActionResults,
     ConfigError,
     EnvConfig,
     Simulator,
+    StepInputs,
     action_table,
     crowd_preset,
     evaluate_actions,
@@ -120,15 +122,14 @@ def test_evaluate_actions_is_the_env_step_of_every_action(kinematics):
     table = action_table(rb.v_pref, rb.kinematics, rb.rotation_max_rad)
     nxt, _ = sim.step(st, np.zeros((2, 2)), [np.random.default_rng(0)] * 2)
     e, a, n = 2, len(table), st.ped_pos.shape[1]
-    p1, vel = np.empty((e, a, 2)), np.empty((e, a, 2))
-    theta, r, code = np.empty((e, a)), np.empty((e, a)), np.empty((e, a), dtype=np.int64)
-    d_obst = np.empty((e, a))
-    evaluate_actions(
-        kernel_params(cfg), table, st.robot_pos, st.robot_theta, st.robot_goal, st.t,
-        np.full(e, rb.radius_m), st.ped_pos, nxt.ped_pos, np.full((e, n), cfg.crowd.radius_m),
-        st.ped_active, sim.segments, sim.segment_offsets, st.layout, p1, vel, theta, r, code,
-        d_obst,
+    out = ActionResults.empty(e, a)
+    inp = StepInputs(
+        st.robot_pos, st.robot_theta, st.robot_goal, st.t, np.full(e, rb.radius_m), st.ped_pos,
+        nxt.ped_pos, np.full((e, n), cfg.crowd.radius_m), st.ped_active, sim.segments,
+        sim.segment_offsets, st.layout,
     )  # fmt: skip
+    evaluate_actions(kernel_params(cfg), table, inp, out)
+    p1, vel, theta, r, code, d_obst = out
     for k in range(a):
         s1, ev = sim.step(st, np.tile(table[k], (2, 1)), [np.random.default_rng(0)] * 2)
         assert np.array_equal(s1.robot_pos, p1[:, k]) and np.array_equal(s1.robot_vel, vel[:, k])

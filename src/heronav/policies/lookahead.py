@@ -35,8 +35,10 @@ from heronav.predict import Predictor
 from heronav.sim import (
     OUTCOME_RUNNING,
     OUTCOME_TIMEOUT,
+    ActionResults,
     EnvConfig,
     Simulator,
+    StepInputs,
     WorldState,
     action_table,
     evaluate_actions,
@@ -280,13 +282,8 @@ class HeroPolicy:
             self._robot_r = np.full(e, c.robot.radius_m)
             self._ped_r = np.full((e, n), c.crowd.radius_m)
             self._radii_e = (e, n)
-        p1, vel = np.empty((e, a, 2)), np.empty((e, a, 2))
-        theta, r = np.empty((e, a)), np.empty((e, a))
-        outcome = np.empty((e, a), dtype=np.int64)
-        d_obst = np.empty((e, a))
-        evaluate_actions(
-            self._par,
-            self.table,
+        out = ActionResults.empty(e, a)
+        inp = StepInputs(
             state.robot_pos,
             state.robot_theta,
             state.robot_goal,
@@ -299,17 +296,13 @@ class HeroPolicy:
             sim.segments,
             sim.segment_offsets,
             state.layout,
-            p1,
-            vel,
-            theta,
-            r,
-            outcome,
-            d_obst,
         )
+        evaluate_actions(self._par, self.table, inp, out)
+        outcome = out.outcome
         terminal = outcome != OUTCOME_RUNNING
         if not self.cfg.timeout_terminal:
             terminal &= outcome != OUTCOME_TIMEOUT
-        return Lookahead(p1, vel, theta, r, outcome, terminal, d_obst < 0.0)
+        return Lookahead(out.p1, out.vel, out.theta, out.reward, outcome, terminal, out.d_obst < 0)
 
     def candidates(self, state: WorldState, o: Observed, step: Lookahead) -> Candidates:
         """The 126 candidate next states of every env (network inputs) after ``step``."""

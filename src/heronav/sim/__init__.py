@@ -25,7 +25,14 @@ from heronav.sim.state import (
     OUTCOMES,
     WorldState,
 )
-from heronav.sim.transition import evaluate_actions, kernel_params, robot_motion, step_outcome
+from heronav.sim.transition import (
+    ActionResults,
+    StepInputs,
+    evaluate_actions,
+    kernel_params,
+    robot_motion,
+    step_outcome,
+)
 from heronav.sim.world import Events, Simulator, layout_pool, pedestrian_futures
 
 __all__ = [
@@ -36,6 +43,7 @@ __all__ = [
     "OUTCOME_RUNNING",
     "OUTCOME_SUCCESS",
     "OUTCOME_TIMEOUT",
+    "ActionResults",
     "ConfigError",
     "CrowdConfig",
     "EnvConfig",
@@ -45,6 +53,7 @@ __all__ = [
     "RobotConfig",
     "ScenarioConfig",
     "Simulator",
+    "StepInputs",
     "WorldState",
     "action_table",
     "continuous_to_params",

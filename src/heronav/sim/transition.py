@@ -20,6 +20,7 @@ envs against predicted pedestrians) and the clairvoyant search
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -112,75 +113,112 @@ def step_outcome(par, t_next, hit, d_obst, d_goal, d_min):
     return (OUTCOME_TIMEOUT if t_next >= par[P_MAX_STEPS] else OUTCOME_RUNNING), r
 
 
+class StepInputs(NamedTuple):
+    """``E`` robots and what moves around them over one step (:func:`evaluate_actions`)."""
+
+    robot_pos: np.ndarray
+    """``(E, 2)``."""
+    robot_theta: np.ndarray
+    """``(E,)`` headings."""
+    robot_goal: np.ndarray
+    """``(E, 2)``."""
+    t: np.ndarray
+    """``(E,)`` steps elapsed."""
+    robot_r: np.ndarray
+    """``(E,)`` radii."""
+    q0: np.ndarray
+    """``(E, N, 2)`` pedestrians at the start of the step (observed, or known)."""
+    q1: np.ndarray
+    """``(E, N, 2)`` and at its end (predicted, or known)."""
+    ped_r: np.ndarray
+    """``(E, N)`` radii."""
+    active: np.ndarray
+    """``(E, N)`` bool."""
+    segs: np.ndarray
+    """``(S, 4)`` obstacle segments of every layout (:attr:`Simulator.segments`)."""
+    seg_off: np.ndarray
+    """``(L + 1,)`` their offsets per layout."""
+    layout: np.ndarray
+    """``(E,)`` each env's layout (-1: open space)."""
+
+
+class ActionResults(NamedTuple):
+    """What :func:`evaluate_actions` writes for ``A`` actions of ``E`` envs."""
+
+    p1: np.ndarray
+    """``(E, A, 2)`` end positions."""
+    vel: np.ndarray
+    """``(E, A, 2)`` velocities."""
+    theta: np.ndarray
+    """``(E, A)`` headings."""
+    reward: np.ndarray
+    """``(E, A)`` Eq. 2."""
+    outcome: np.ndarray
+    """``(E, A)`` outcome codes."""
+    d_obst: np.ndarray
+    """``(E, A)`` the path's obstacle clearance (negative: the disc meets a segment, whatever
+    the outcome's precedence; inf where no segment is within the step's reach)."""
+
+    @classmethod
+    def empty(cls, n_env: int, n_actions: int) -> ActionResults:
+        """Uninitialised arrays for ``n_env`` envs and ``n_actions`` actions."""
+        e, a = n_env, n_actions
+        return cls(
+            np.empty((e, a, 2)),
+            np.empty((e, a, 2)),
+            np.empty((e, a)),
+            np.empty((e, a)),
+            np.empty((e, a), dtype=np.int64),
+            np.empty((e, a)),
+        )
+
+
 @njit(cache=True)
-def evaluate_actions(
-    par,
-    table,
-    robot_pos,
-    robot_theta,
-    robot_goal,
-    t,
-    robot_r,
-    q0,
-    q1,
-    ped_r,
-    active,
-    segs,
-    seg_off,
-    layout,
-    p1,
-    vel,
-    theta,
-    reward,
-    outcome,
-    d_obst,
-):
+def evaluate_actions(par, table, inp, out):
     """Every action of every env, one step ahead: the lookahead's transition (Eq. 1).
 
-    The robot of env ``e`` takes each action ``table[a]`` (``(A, 2)`` parameters) from its
-    current pose; the pedestrians move from ``q0`` to ``q1`` (``(E, N, 2)``, the predicted or
-    known positions; radii ``ped_r (E, N)``, ``active (E, N)``); ``robot_r (E,)``; the
-    obstacles are the env's layout segments. Writes the end position ``p1 (E, A, 2)``, the
-    velocity ``vel (E, A, 2)``, the heading ``theta (E, A)``, the reward ``reward (E, A)`` and
-    the outcome code ``outcome (E, A)`` of each action, exactly as the env's step computes
-    them for the same pedestrian motion, and the path's obstacle clearance ``d_obst (E, A)``
-    (negative: the swept disc meets a segment, whatever the outcome's precedence). The obstacle
-    test reads only the segments within one step's reach of the robot, the only ones that can
-    decide a collision: ``d_obst`` is inf where none is.
+    The robot of env ``e`` (:class:`StepInputs`) takes each action ``table[a]`` (``(A, 2)``
+    parameters) from its current pose while the pedestrians move from ``inp.q0`` to
+    ``inp.q1``; writes into ``out`` (:class:`ActionResults`) each action's end position,
+    velocity, heading, reward and outcome code exactly as the env's step computes them for the
+    same pedestrian motion, and the path's obstacle clearance. The obstacle test reads only the
+    segments within one step's reach of the robot, the only ones that can decide a collision.
     """
     dt = par[P_DT]
     unicycle = par[P_UNICYCLE] != 0.0
+    segs = inp.segs
     near = np.empty_like(segs)
-    for e in range(q0.shape[0]):
-        x0, y0 = robot_pos[e, 0], robot_pos[e, 1]
+    for e in range(inp.q0.shape[0]):
+        x0, y0 = inp.robot_pos[e, 0], inp.robot_pos[e, 1]
         reach = 0.0
         for a in range(table.shape[0]):
-            vx, vy, th = robot_motion(unicycle, robot_theta[e], table[a, 0], table[a, 1])
-            p1[e, a, 0], p1[e, a, 1] = x0 + vx * dt, y0 + vy * dt
-            vel[e, a, 0], vel[e, a, 1] = vx, vy
-            theta[e, a] = th
+            vx, vy, th = robot_motion(unicycle, inp.robot_theta[e], table[a, 0], table[a, 1])
+            out.p1[e, a, 0], out.p1[e, a, 1] = x0 + vx * dt, y0 + vy * dt
+            out.vel[e, a, 0], out.vel[e, a, 1] = vx, vy
+            out.theta[e, a] = th
             reach = max(reach, math.hypot(vx * dt, vy * dt))
         # Every path stays within ``reach`` of the start, so only the segments within
         # ``reach + radius`` of it can be touched: the others cannot change an outcome.
-        lay = layout[e]
+        lay = inp.layout[e]
         n_near = 0
         if lay >= 0:
-            lim = reach + robot_r[e] + 1e-6
-            for g in range(seg_off[lay], seg_off[lay + 1]):
+            lim = reach + inp.robot_r[e] + 1e-6
+            for g in range(inp.seg_off[lay], inp.seg_off[lay + 1]):
                 d2, _ = point_segment_sq(x0, y0, segs[g, 0], segs[g, 1], segs[g, 2], segs[g, 3])
                 if d2 <= lim * lim:
                     near[n_near] = segs[g]
                     n_near += 1
         for a in range(table.shape[0]):
-            x1, y1 = p1[e, a, 0], p1[e, a, 1]
+            x1, y1 = out.p1[e, a, 0], out.p1[e, a, 1]
             d_min, hit, _ = sweep_pedestrians(
-                x0, y0, x1, y1, robot_r[e], q0[e], q1[e], ped_r[e], active[e]
+                x0, y0, x1, y1, inp.robot_r[e], inp.q0[e], inp.q1[e], inp.ped_r[e], inp.active[e]
             )
-            d_ob, _ = sweep_segments(x0, y0, x1, y1, robot_r[e], near, 0, n_near)
-            gx, gy = x1 - robot_goal[e, 0], y1 - robot_goal[e, 1]
+            d_ob, _ = sweep_segments(x0, y0, x1, y1, inp.robot_r[e], near, 0, n_near)
+            gx, gy = x1 - inp.robot_goal[e, 0], y1 - inp.robot_goal[e, 1]
             d_goal = math.sqrt(gx * gx + gy * gy)
-            outcome[e, a], reward[e, a] = step_outcome(par, t[e] + 1, hit, d_ob, d_goal, d_min)
-            d_obst[e, a] = d_ob
+            code, r = step_outcome(par, inp.t[e] + 1, hit, d_ob, d_goal, d_min)
+            out.outcome[e, a], out.reward[e, a] = code, r
+            out.d_obst[e, a] = d_ob
 
 
 @njit(cache=True)
