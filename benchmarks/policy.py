@@ -1,10 +1,14 @@
-"""HERO policy performance: decision time, training throughput, time to SR 0.95 (issue 6).
+"""HERO policy performance: decision time, training throughput, time to SR 0.95.
 
 Prints:
 
 * the decision time of the one-step lookahead (126 actions, 10 visible pedestrians, the
   64 x 64 local map's window, one env, one core), split into its parts, for the exact-warp
   and the learned next map, median and fastest repetition; the target is at most 5 ms;
+* batched decisions of the shipped HERO-l over 16 envs (10 pedestrians) in ``crowd`` and
+  ``crowd+env``: observation and prediction, the transition of every action with the
+  candidates' inputs, the whole lookahead, and the evaluation loop with its env steps and
+  resets, per env step;
 * training throughput on ``crowd``: env steps per second of collection (16 envs, epsilon 0.5)
   and gradient steps per second (batch 64), one core;
 * with ``--log RUN/log.csv``: the wall time at which a training run's validation SR first
@@ -23,7 +27,15 @@ import time
 import numpy as np
 import torch
 
-from heronav.policies.lookahead import HeroConfig, HeroModel, HeroPolicy
+from heronav.evaluation import evaluate
+from heronav.evaluation.seeds import episode_seeds
+from heronav.policies.lookahead import (
+    HeroConfig,
+    HeroModel,
+    HeroPolicy,
+    load_checkpoint,
+    shipped_checkpoint,
+)
 from heronav.sim import EnvConfig, Simulator, crowd_preset
 from heronav.train.config import ILConfig, PolicyTrainConfig, RLConfig
 from heronav.train.trainer import Trainer
@@ -68,6 +80,43 @@ def _ten_visible(next_map: str, reps: int) -> dict[str, float]:
     return out
 
 
+def _shipped(kind: str) -> tuple[HeroPolicy, EnvConfig]:
+    """The shipped HERO-l of ``kind`` at 10 pedestrians (crowd+env: the test layouts)."""
+    cfg = crowd_preset(10) if kind == "crowd" else EnvConfig(scenario={"split": "test"})
+    cfg = cfg.replace(scenario={"n_humans": 10})
+    model, trained, _ = load_checkpoint(shipped_checkpoint(kind, "l"))
+    cfg = cfg.replace(observation=trained.observation)
+    return HeroPolicy(model, cfg.replace(reward=trained.reward)), cfg
+
+
+def _batched(kind: str, reps: int, episodes: int) -> dict[str, float]:
+    """Per env step, ms: the parts of one decision of 16 envs just after their resets, and the
+    evaluation loop (decisions, env steps and resets) over ``episodes`` test episodes."""
+    pol, cfg = _shipped(kind)
+    sim = Simulator(cfg.replace(action="discrete"), 16)
+    st = sim.new_state()
+    for e in range(16):
+        sim.reset_env(st, e, np.random.default_rng(e), layout=e if sim.layout_names else None)
+    parts: dict[str, list[float]] = {"observe": [], "transition+candidates": [], "q_values": []}
+    for r in range(reps + 5):  # the first five warm up
+        t0 = time.perf_counter()
+        o = pol.observe(sim, st)
+        t1 = time.perf_counter()
+        pol.candidates(st, o, pol.lookahead(sim, st, o))
+        t2 = time.perf_counter()
+        pol.q_values(sim, st, o)
+        t3 = time.perf_counter()
+        if r >= 5:
+            for k, dt in zip(parts, (t1 - t0, t2 - t1, t3 - t2), strict=True):
+                parts[k].append(dt * 1e3 / 16)
+    out = {k: float(np.median(v)) for k, v in parts.items()}
+    evaluate(pol, cfg, episode_seeds("test", 16), n_env=16)  # warm-up: layouts, compilation
+    t0 = time.perf_counter()
+    rows = evaluate(pol, cfg, episode_seeds("test", episodes, 16), n_env=16, first_episode=16)
+    out["eval loop"] = (time.perf_counter() - t0) * 1e3 / sum(r["steps"] for r in rows)
+    return out
+
+
 def _training_throughput(rounds: int) -> tuple[float, float]:
     env = crowd_preset(5).replace(action="discrete")
     cfg = PolicyTrainConfig(
@@ -109,6 +158,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=30)
     ap.add_argument("--rounds", type=int, default=3, help="collection rounds for throughput")
+    ap.add_argument("--episodes", type=int, default=48, help="eval-loop episodes per scenario")
     ap.add_argument("--log", default=None, help="a training run's log.csv")
     args = ap.parse_args()
     torch.set_num_threads(1)
@@ -120,6 +170,13 @@ def main() -> None:
         t = _ten_visible(nm, args.reps)
         parts = ", ".join(f"{k} {v:.2f}" for k, v in t.items())
         print(f"  next map {nm:8s}: {parts}   (target total <= 5 ms)")
+    print(
+        "batched decisions (16 envs, shipped HERO-l, 10 pedestrians, 1 thread), ms per env step"
+        " (q_values: the whole decision after observe; eval loop: resets and env steps included):"
+    )
+    for kind in ("crowd", "crowd+env"):
+        t = _batched(kind, args.reps, args.episodes)
+        print(f"  {kind:9s}: " + ", ".join(f"{k} {v:.2f}" for k, v in t.items()))
     sps, ups = _training_throughput(args.rounds)
     print(f"training throughput (crowd, 16 envs, 1 thread): {sps:,.0f} env steps/s collected, "
           f"{ups:.1f} gradient steps/s (batch 64)")  # fmt: skip
