@@ -236,6 +236,20 @@ def test_a_single_env_steps_alike_over_a_pool_drawn_lazily_or_loaded_whole():
         np.testing.assert_array_equal(x, y)
 
 
+def test_a_single_env_loads_its_pool_at_once_only_from_current_entries(monkeypatch):
+    from heronav.sim import EnvConfig, Simulator
+
+    cfg = EnvConfig().replace(scenario={"split": "test", "max_layouts": 2, "n_humans": 3})
+    sim = Simulator(cfg, 1)
+    assert not sim._pool_on_disk()
+    for li in range(2):
+        sim.layout(li)
+    assert sim._pool_batch is not None  # every layout loaded: one batch
+    assert Simulator(cfg, 1)._pool_on_disk()
+    monkeypatch.setitem(cache._CODE_DIGESTS, cache.CODE_MODULES, "edited layout code")
+    assert not Simulator(cfg, 1)._pool_on_disk()  # stale entries: drawn one by one
+
+
 def test_cli_build_cache_writes_the_entries_of_a_split(monkeypatch, capsys):
     from heronav.cli import main
 
@@ -246,3 +260,17 @@ def test_cli_build_cache_writes_the_entries_of_a_split(monkeypatch, capsys):
     assert all(cache.on_disk(n, source_files(n)) for n in NAMES[:2])
     assert main(["layouts", "build-cache", "--split", "val"]) == 0
     assert "built 0, already cached 2" in capsys.readouterr().out
+
+
+def test_the_distance_transform_gives_the_same_bits_on_every_call():
+    """OpenCV's precise transform rounds by its output's address; ours fixes the address."""
+    from heronav.geometry import clearance_cells
+    from heronav.layouts.layout import distance_transform
+
+    free = load_layout(NAMES[1]).free_mask
+    ref = distance_transform(free)
+    keep = [np.empty(k * 4 + 1, np.uint8) for k in range(1, 40)]  # move the allocator around
+    for _ in range(20):
+        keep.append(np.empty(int(np.random.default_rng(len(keep)).integers(1, 999)), np.uint8))
+        _same_array(distance_transform(free), ref, "distance_transform")
+    np.testing.assert_allclose(ref, clearance_cells(free), rtol=1e-6, atol=0)

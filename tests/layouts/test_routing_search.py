@@ -106,7 +106,6 @@ def test_workspace_is_clean_between_layouts_of_different_sizes():
     np.testing.assert_array_equal(geodesic_path(small, a[0], a[1]), first)
     ws = routing._WORK
     assert np.isinf(ws.cum).all() and (ws.back == -2).all() and (ws.xref == -1).all()
-    assert not ws.settled.any()
     assert np.isinf(ws.leaf).all() and (ws.heads == -1).all()
 
 
@@ -216,3 +215,66 @@ def test_routes_across_a_free_box_skip_the_search_and_equal_it(name):
             n_box += 1
             assert len(ref) == 2
     assert n_box >= 30
+
+
+def _start_goal_by_field(lay, rng, clearance_m, min_m, max_m, radius_m=0.3, max_tries=50):
+    """``sample_start_goal`` as it was written on the whole distance field."""
+    from heronav.geometry import cell_centres
+    from heronav.layouts.sampling import free_cells
+
+    cells = free_cells(lay, max(clearance_m, radius_m))
+    lab = routing.components(lay, radius_m)
+    for _ in range(max_tries):
+        s = cells[int(rng.integers(len(cells)))]
+        start = cell_centres(s, lay.origin_m, lay.resolution_m)
+        dist = geodesic_distance_field(lay, start, radius_m, max_m=max_m)
+        d = dist[cells[:, 0], cells[:, 1]]
+        ok = (d >= min_m) & (d <= max_m) & np.isfinite(d)
+        ok &= lab[cells[:, 0], cells[:, 1]] == lab[s[0], s[1]]
+        idx = np.flatnonzero(ok)
+        if idx.size:
+            g = cells[idx[int(rng.integers(idx.size))]]
+            return start, cell_centres(g, lay.origin_m, lay.resolution_m), float(dist[g[0], g[1]])
+    raise ValueError("no pair")
+
+
+@pytest.mark.parametrize("name", LAYOUTS)
+def test_start_goal_pairs_equal_those_drawn_on_the_whole_field(name):
+    from heronav.layouts import sample_start_goal
+
+    lay = load_layout(name)
+    for seed in range(40):
+        for lo, hi in ((2.0, 8.0), (0.0, np.inf), (5.0, 6.0), (0.0, 0.0)):
+            a, b = np.random.default_rng(seed), np.random.default_rng(seed)
+            try:
+                ref = _start_goal_by_field(lay, b, 0.35, lo, hi)
+            except ValueError:
+                with pytest.raises(ValueError, match="no start/goal pair"):
+                    sample_start_goal(lay, a, 0.35, lo, hi, max_tries=50)
+                continue
+            got = sample_start_goal(lay, a, 0.35, lo, hi)
+            for x, y in zip(got, ref, strict=True):
+                np.testing.assert_array_equal(x, y)
+            assert a.random() == b.random()
+
+
+@pytest.mark.parametrize("name", [LAYOUTS[0], LAYOUTS[4]])
+def test_distances_within_equal_the_cut_field(name):
+    from heronav.layouts.sampling import free_cells
+
+    lay = load_layout(name)
+    cells = free_cells(lay, 0.3)
+    rng = np.random.default_rng(9)
+    for p in sample_free_points(lay, rng, 5, routing.BODY_RADIUS_M):
+        for lo, hi in ((0.0, np.inf), (1.0, 3.0), (2.0, 8.0)):
+            field = geodesic_distance_field(lay, p, max_m=hi)[cells[:, 0], cells[:, 1]]
+            want = np.flatnonzero((field >= lo) & (field <= hi) & np.isfinite(field))
+            idx, dist = routing.distances_within(lay, p, cells, 0.3, lo, hi)
+            np.testing.assert_array_equal(idx, want)
+            np.testing.assert_array_equal(dist, field[want])
+            with routing.use_skimage_search():
+                ref_idx, ref_dist = routing.distances_within(lay, p, cells, 0.3, lo, hi)
+            np.testing.assert_array_equal(ref_idx, want)
+            np.testing.assert_array_equal(ref_dist, field[want])
+    ws = routing._WORK
+    assert np.isinf(ws.cum).all() and (ws.heads == -1).all() and not (ws.prv == -2).any()

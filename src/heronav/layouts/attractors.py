@@ -8,13 +8,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 from heronav.geometry import cell_centres
 from heronav.layouts.categories import CATEGORY_IDS
-from heronav.layouts.layout import Layout
-from heronav.layouts.routing import BODY_RADIUS_M, components, traversable
+from heronav.layouts.layout import Layout, distance_transform
+from heronav.layouts.routing import BODY_RADIUS_M, UnreachableError, components, traversable
 from heronav.layouts.sampling import free_cells
 
 DWELL_S: dict[str, tuple[float, float]] = {
@@ -80,7 +79,7 @@ def attractors(layout: Layout, radius_m: float = BODY_RADIUS_M) -> Attractors:
         obj = layout.semantic == cid
         if not obj.any():
             continue
-        dist = cv2.distanceTransform((~obj).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        dist = distance_transform(~obj)  # the same distances on every run
         cand = np.argwhere(eligible & (dist >= ring) & (dist < ring + 1.0))
         chosen: list[np.ndarray] = []
         for rc in cand:
@@ -136,12 +135,13 @@ class _GoalSampler:
         self.att_labels = att_labels
         self.origin = (float(layout.origin_m[0]), float(layout.origin_m[1]))
         self.resolution = float(layout.resolution_m)
-        self._same: dict[int, np.ndarray] = {}
+        self.dwell = [tuple(r) for r in self.att.dwell_range_s.tolist()]
+        self._same: dict[int, list[int]] = {}
 
-    def same(self, comp: int) -> np.ndarray:
+    def same(self, comp: int) -> list[int]:
         """Indices of the attractors in component ``comp``."""
         if comp not in self._same:
-            self._same[comp] = np.flatnonzero(self.att_labels == comp)
+            self._same[comp] = np.flatnonzero(self.att_labels == comp).tolist()
         return self._same[comp]
 
     def free_point(self, i: int) -> tuple[float, float, int]:
@@ -180,16 +180,22 @@ def sample_pedestrian_goal(
     Returns:
         ``(goal_xy, dwell_s)``.
     """
-    from heronav.layouts.routing import snap_to_free
+    from heronav.layouts.routing import _far_message, _snap, snap_to_free
 
     gs = _goal_sampler(layout, radius_m)
-    s = snap_to_free(layout, from_xy, radius_m)
-    comp = int(gs.grid.labels[s[0], s[1]])
+    p = np.asarray(from_xy, dtype=np.float64)
+    if p.shape != (2,):
+        snap_to_free(layout, p, radius_m)  # raises, naming the shape
+    r, c = _snap(gs.grid.free, p[0], p[1], gs.grid.frame)  # snap_to_free's cell
+    if r < 0:
+        raise UnreachableError(_far_message(from_xy))
+    comp = int(gs.grid.labels[r, c])
     if len(gs.att) and rng.random() < attractor_prob:
         same = gs.same(comp)
-        if same.size:
-            k = int(same[int(rng.integers(same.size))])
-            return gs.att.positions[k].copy(), float(gs.att.sample_dwell(rng, k))
+        if same:
+            k = same[int(rng.integers(len(same)))]
+            lo, hi = gs.dwell[k]  # Attractors.sample_dwell, in Python floats
+            return gs.att.positions[k].copy(), lo + (hi - lo) * rng.random()
     n_cells = len(gs.cells)
     if not n_cells:
         raise ValueError(f"{layout.name}: no free cell with clearance {radius_m} m")

@@ -415,8 +415,24 @@ def memory(name: str) -> Layout | None:
 
 
 def on_disk(name: str, sources: Iterable[Path]) -> bool:
-    """Whether layout ``name`` has a valid disk entry."""
+    """Whether layout ``name`` has a valid disk entry (its checksums read)."""
     return _read(entry_path(name), layout_key(name, sources)) is not None
+
+
+def is_current(path: Path, key: str) -> bool:
+    """Whether the entry at ``path`` was written for ``key``: its prefix and header only, a
+    cheap test (the payload's checksum is read when the entry is loaded)."""
+    try:
+        with open(path, "rb") as fh:
+            prefix = fh.read(_PREFIX.size)
+            magic, n_header, header_crc, _ = _PREFIX.unpack(prefix)
+            header = fh.read(n_header)
+        if magic != _MAGIC or zlib.crc32(header) != header_crc:
+            return False
+        head = json.loads(header)
+        return head["format"] == CACHE_FORMAT and head["key"] == key
+    except (OSError, ValueError, KeyError, TypeError, struct.error):
+        return False
 
 
 def clear_memory() -> None:

@@ -10,9 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+import cv2
 import numpy as np
 
-from heronav.geometry import clearance_cells, mask_to_polygons, polygon_edges
+from heronav.geometry import mask_to_polygons, polygon_edges
 from heronav.layouts.categories import CATEGORIES, NUM_CATEGORIES, TRAVERSABLE, WALL, Category
 
 RESOLUTION_M: float = 0.05
@@ -20,6 +21,39 @@ RESOLUTION_M: float = 0.05
 
 POLYGON_TOLERANCE_CELLS: float = 0.75
 """Douglas-Peucker tolerance for object contours ("simplified within one cell")."""
+
+
+_ALIGN = 64
+"""Byte alignment of :func:`distance_transform`'s output."""
+
+
+def distance_transform(mask: np.ndarray) -> np.ndarray:
+    """``cv2.distanceTransform(mask, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)`` (what
+    ``geometry.clearance_cells`` computes) into a float32 array aligned to 64 bytes.
+
+    OpenCV's precise transform rounds some distances differently in the last bit depending on
+    where its output lies in memory: one house's mask gives eight variants, one per output
+    address modulo 32 bytes, whatever the input's address or the number of threads (observed
+    with opencv-python-headless 4.x), so the address an allocation happens to get changed a
+    layout's clearance from one build to the next. A fixed alignment gives the same distances
+    on every call, so a layout's derived data, which the layout cache stores, do not depend
+    on the run.
+
+    Args:
+        mask: ``(H, W)`` nonzero where the distance is measured (to the nearest zero cell).
+
+    Returns:
+        ``(H, W)`` float32 distances in cells.
+    """
+    src = np.ascontiguousarray(mask, dtype=np.uint8)
+    h, w = src.shape
+    buf = np.empty(4 * h * w + _ALIGN, dtype=np.uint8)
+    start = -buf.ctypes.data % _ALIGN
+    out = buf[start : start + 4 * h * w].view(np.float32).reshape(h, w)
+    got = cv2.distanceTransform(src, cv2.DIST_L2, cv2.DIST_MASK_PRECISE, dst=out)
+    if got.ctypes.data != out.ctypes.data:  # OpenCV allocated another array after all
+        raise RuntimeError("cv2.distanceTransform did not write into the aligned output")
+    return out
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -109,13 +143,14 @@ class Layout:
 
         The exact centre-to-centre Euclidean distance minus half a cell diagonal, so a disc of
         this radius at the cell centre touches no obstacle cell. Obstacle cells get a negative
-        value. Cached.
+        value. Computed as ``geometry.clearance_cells`` at a fixed output alignment
+        (:func:`distance_transform`). Cached.
 
         Returns:
             ``(H, W)`` float32 metres.
         """
         if "clearance" not in self._cache:
-            d = clearance_cells(self.free_mask) - np.float32(np.sqrt(0.5))
+            d = distance_transform(self.free_mask) - np.float32(np.sqrt(0.5))
             self._cache["clearance"] = _frozen(d * np.float32(self.resolution_m))
         return self._cache["clearance"]
 

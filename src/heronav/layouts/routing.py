@@ -123,7 +123,6 @@ def _dijkstra(
     nxt,
     prv,
     touched,
-    settled,
 ):
     """Dijkstra from ``start`` on a padded flat grid; stops once ``end`` is settled (``-1``: never)
     or once the cheapest queued cost times ``scale`` exceeds ``max_cost``.
@@ -163,7 +162,8 @@ def _dijkstra(
         same value as without it (``inf``: no cutoff).
     cum, back, xref : (>= P,) float64, int8, int32
         Workspace, all ``inf``, ``-2`` and ``-1`` on entry: settled cost, index of the offset
-        that reached the cell (``-1`` at the start), slot of a queued cell.
+        that reached the cell (``-1`` at the start), slot of a queued cell (``-2`` once the cell
+        is settled, so that one read tells a settled neighbour from a queued one).
     leaf, refs : (>= P,) float64, (>= P,) int32
         The slots, ``inf`` and anything on entry: the cost in each slot, the cell in each slot.
     heads, nxt, prv : (_N_BINS,) int32, (>= P,) int32, (>= P,) int32
@@ -171,15 +171,13 @@ def _dijkstra(
         and previous cell of a queued cell in its bin (``-1``: none).
     touched : (>= P,) int64
         Receives every cell reached.
-    settled : (>= P,) uint8
-        Workspace, all 0 on entry; 1 on the settled cells.
 
     Returns
     -------
     int
-        Number of cells written to ``touched``. ``cum``, ``back`` and ``settled`` hold the
-        search (reset them on those cells with :func:`_clear`); ``xref``, ``leaf`` and ``heads``
-        are clean again.
+        Number of cells written to ``touched``. ``cum``, ``back`` and ``xref`` hold the search
+        (reset them on those cells with :func:`_clear`); ``leaf`` and ``heads`` are clean
+        again.
     """
     inf = np.inf
     mask = _N_BINS - 1
@@ -229,15 +227,17 @@ def _dijkstra(
         if cumcost * scale > max_cost:
             break
         cum[index] = cumcost
-        settled[index] = 1
+        xref[index] = -2  # settled
         if index == end:
             break
         for k in range(8):
             nb = index + off[k]
-            if blocked[nb] or settled[nb]:
+            if blocked[nb]:
+                continue
+            s = xref[nb]
+            if s == -2:  # settled
                 continue
             new_cum = cumcost + length[k]
-            s = xref[nb]
             if s != -1:
                 old = leaf[s]
                 if old > new_cum:
@@ -284,13 +284,13 @@ def _dijkstra(
 
 
 @njit(cache=True)
-def _clear(cum, back, touched, n_touched, settled):
+def _clear(cum, back, xref, touched, n_touched):
     """Reset the workspace cells a search reached."""
     for j in range(n_touched):
         t = touched[j]
         cum[t] = np.inf
         back[t] = -2
-        settled[t] = 0
+        xref[t] = -1
 
 
 @njit(cache=True)
@@ -337,7 +337,6 @@ class _Workspace(threading.local):
         self.cum = np.full(size, np.inf)
         self.back = np.full(size, -2, dtype=np.int8)
         self.xref = np.full(size, -1, dtype=np.int32)
-        self.settled = np.zeros(size, dtype=np.uint8)
         self.touched = np.empty(size, dtype=np.int64)
         self.leaf = np.full(size, np.inf)
         self.refs = np.empty(size, dtype=np.int32)
@@ -433,7 +432,6 @@ class _Grid:
             ws.nxt,
             ws.prv,
             ws.touched,
-            ws.settled,
         )
         return ws, n
 
@@ -457,7 +455,7 @@ def _path_cells(layout: Layout, s: np.ndarray, g: np.ndarray, radius_m: float) -
     try:
         cells = _trace(ws.back, grid.off, grid.wp, grid.flat(g))
     finally:
-        _clear(ws.cum, ws.back, ws.touched, n, ws.settled)
+        _clear(ws.cum, ws.back, ws.xref, ws.touched, n)
     if not len(cells):
         raise UnreachableError(f"{layout.name}: cell {tuple(g)} is not reachable from {tuple(s)}")
     return cells
@@ -553,7 +551,177 @@ def geodesic_distance_field(
     try:
         return _field(ws.cum, grid.h, grid.w, layout.resolution_m)
     finally:
-        _clear(ws.cum, ws.back, ws.touched, n, ws.settled)
+        _clear(ws.cum, ws.back, ws.xref, ws.touched, n)
+
+
+@njit(cache=True)
+def _within(closed, off, length, labels, start_r, start_c, label, cells, scale, min_m, max_m,
+            cum, heads, nxt, prv, touched):  # fmt: skip
+    """The rows of ``cells`` ``(F, 2)`` whose geodesic distance from cell ``(start_r, start_c)``
+    lies in ``[min_m, max_m]``, in component ``label``, and their distances: what
+    :func:`geodesic_distance_field` with ``max_m`` gives at those cells, in one call.
+
+    The distances are those of the field bit for bit, though the cells are settled in another
+    order. Each is ``min`` over neighbours ``u`` of ``cum[u] + length`` in floating point
+    (strict improvements, as :func:`_dijkstra`); a neighbour that is not settled first has a
+    cost at least that of the cell and adds a step of at least 1, so it never gives the
+    minimum, and the costs are that minimum's unique fixed point whatever the order of
+    settling. So the queue is Dial's bucket queue without slots: a cell is taken from the
+    first non-empty bin of width ``1 / _BIN_SCALE`` (every cell of it has its final cost,
+    since a step costs at least 1), and no tie needs breaking. Cells beyond ``max_m`` are
+    taken but not expanded.
+
+    Parameters
+    ----------
+    closed, off, length, labels :
+        The grid (:class:`_Grid`) and the step lengths.
+    start_r, start_c, label : int
+        The start cell and the component the cells must be in.
+    cells : (F, 2) int64
+        Candidate ``(row, col)`` cells (unpadded).
+    scale, min_m, max_m : float
+        Metres per unit of cost and the distance range.
+    cum, heads, nxt, prv, touched :
+        Workspace of :meth:`_Grid.search` (``cum`` all ``inf``, ``heads`` all ``-1`` and no
+        ``prv`` equal to ``-2`` on entry; so again on return).
+
+    Returns
+    -------
+    index : (K,) int64
+        The rows of ``cells`` in range, in order.
+    dist : (K,) float64
+        Their distances in metres.
+    """
+    inf = np.inf
+    mask = _N_BINS - 1
+    wp = labels.shape[1] + 2
+    start = (start_r + 1) * wp + start_c + 1
+    cum[start] = 0.0
+    heads[0] = start
+    nxt[start] = -1
+    prv[start] = -1
+    touched[0] = start
+    n_touched = 1
+    count = 1
+    cur = 0
+    # prv[c] == -2 marks a cell taken from the queue (settled, or beyond max_m)
+    while count > 0:
+        b = cur & mask
+        while heads[b] == -1:
+            cur += 1
+            b = cur & mask
+        u = heads[b]
+        q = nxt[u]
+        heads[b] = q
+        if q != -1:
+            prv[q] = -1
+        prv[u] = -2
+        count -= 1
+        cu = cum[u]
+        if cu * scale > max_m:
+            continue
+        for k in range(8):
+            v = u + off[k]
+            if closed[v] or prv[v] == -2:
+                continue
+            nc = cu + length[k]
+            old = cum[v]
+            if not nc < old:
+                continue
+            b_new = int(nc * _BIN_SCALE) & mask
+            if old == inf:
+                touched[n_touched] = v
+                n_touched += 1
+                count += 1
+            else:
+                b_old = int(old * _BIN_SCALE) & mask
+                if b_old == b_new:
+                    cum[v] = nc
+                    continue
+                p = prv[v]
+                q = nxt[v]
+                if p == -1:
+                    heads[b_old] = q
+                else:
+                    nxt[p] = q
+                if q != -1:
+                    prv[q] = p
+            h = heads[b_new]
+            nxt[v] = h
+            prv[v] = -1
+            if h != -1:
+                prv[h] = v
+            heads[b_new] = v
+            cum[v] = nc
+    index = np.empty(cells.shape[0], dtype=np.int64)
+    dist = np.empty(cells.shape[0])
+    n = 0
+    for j in range(cells.shape[0]):
+        r = cells[j, 0]
+        c = cells[j, 1]
+        d = cum[(r + 1) * wp + c + 1] * scale
+        if d <= max_m and d >= min_m and d < inf and labels[r, c] == label:
+            index[n] = j
+            dist[n] = d
+            n += 1
+    for j in range(n_touched):
+        cum[touched[j]] = inf
+        prv[touched[j]] = -1
+    return index[:n], dist[:n]
+
+
+def distances_within(
+    layout: Layout,
+    start_xy: np.ndarray,
+    cells: np.ndarray,
+    radius_m: float = BODY_RADIUS_M,
+    min_m: float = 0.0,
+    max_m: float = np.inf,
+    *,
+    component: int | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The rows of ``cells`` (``(F, 2)`` ``(row, col)``) whose geodesic distance from
+    ``start_xy`` lies in ``[min_m, max_m]`` and whose component of the inflated grid is
+    ``component`` (default: the start's), and those distances: exactly
+    ``geodesic_distance_field(layout, start_xy, radius_m, max_m=max_m)`` read at ``cells``
+    and filtered, without building the field (:func:`_within`).
+
+    Returns:
+        ``(index, dist)``: int64 rows of ``cells`` in order, float64 metres.
+    """
+    if not max_m >= 0:
+        raise ValueError(f"max_m: {max_m} is not a non-negative distance")
+    s = snap_to_free(layout, start_xy, radius_m)
+    cells = np.ascontiguousarray(cells, dtype=np.int64).reshape(-1, 2)
+    lab = components(layout, radius_m)
+    label = int(lab[s[0], s[1]]) if component is None else int(component)
+    if _USE_SKIMAGE:
+        d = geodesic_distance_field(layout, start_xy, radius_m, max_m=max_m)
+        d = d[cells[:, 0], cells[:, 1]]
+        ok = (d >= min_m) & (d <= max_m) & np.isfinite(d)
+        ok &= lab[cells[:, 0], cells[:, 1]] == label
+        idx = np.flatnonzero(ok)
+        return idx, d[idx]
+    grid = _grid(layout, radius_m)
+    ws = _WORK.fit(grid.closed.shape[0])
+    return _within(
+        grid.closed,
+        grid.off,
+        _LENGTHS,
+        grid.labels,
+        int(s[0]),
+        int(s[1]),
+        label,
+        cells,
+        float(layout.resolution_m),
+        float(min_m),
+        float(max_m),
+        ws.cum,
+        ws.heads,
+        ws.nxt,
+        ws.prv,
+        ws.touched,
+    )
 
 
 def goal_distance_field(layout: Layout, goal_xy: np.ndarray, body_radius_m: float) -> np.ndarray:
@@ -633,7 +801,6 @@ def _paths(
     nxt,
     prv,
     touched,
-    settled,
 ):
     """:func:`geodesic_path` for each row of ``starts`` / ``goals`` ``(M, 2)`` in one call.
 
@@ -701,10 +868,9 @@ def _paths(
                 nxt,
                 prv,
                 touched,
-                settled,
             )
             cells = _trace(back, off, wp, end)
-            _clear(cum, back, touched, n, settled)
+            _clear(cum, back, xref, touched, n)
             if cells.shape[0] == 0:
                 status[q] = _UNREACHED
                 continue
@@ -773,7 +939,6 @@ def geodesic_paths(
         ws.nxt,
         ws.prv,
         ws.touched,
-        ws.settled,
     )
     out = []
     o = 0

@@ -9,7 +9,7 @@ import numpy as np
 
 from heronav.geometry import cell_centres
 from heronav.layouts.layout import Layout
-from heronav.layouts.routing import BODY_RADIUS_M, components, geodesic_distance_field, traversable
+from heronav.layouts.routing import BODY_RADIUS_M, components, distances_within, traversable
 
 
 def free_cells(layout: Layout, clearance_m: float) -> np.ndarray:
@@ -75,16 +75,21 @@ def sample_start_goal(
     for _ in range(max_tries):
         s = cells[int(rng.integers(len(cells)))]
         start = cell_centres(s, layout.origin_m, layout.resolution_m)
-        # cut off at the range: the cells kept have the full field's values
-        dist = geodesic_distance_field(layout, start, radius_m, max_m=max_geodesic_m)
-        d = dist[cells[:, 0], cells[:, 1]]
-        ok = (d >= min_geodesic_m) & (d <= max_geodesic_m) & np.isfinite(d)
-        ok &= lab[cells[:, 0], cells[:, 1]] == lab[s[0], s[1]]
-        idx = np.flatnonzero(ok)
+        # the cells in range of the field cut off at the range (the full field's values)
+        idx, dist = distances_within(
+            layout,
+            start,
+            cells,
+            radius_m,
+            min_geodesic_m,
+            max_geodesic_m,
+            component=lab[s[0], s[1]],
+        )
         if idx.size:
-            g = cells[idx[int(rng.integers(idx.size))]]
+            k = int(rng.integers(idx.size))
+            g = cells[idx[k]]
             goal = cell_centres(g, layout.origin_m, layout.resolution_m)
-            return start, goal, float(dist[g[0], g[1]])
+            return start, goal, float(dist[k])
     raise ValueError(
         f"{layout.name}: no start/goal pair with clearance {clearance_m} m and geodesic "
         f"distance in "

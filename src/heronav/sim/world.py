@@ -265,15 +265,20 @@ class Simulator:
             self._pool_batch = ObstacleBatch(self._sets, np.zeros(self.n_env, dtype=np.int64))
 
     def _pool_on_disk(self) -> bool:
-        """Whether the disk cache has a layout and an ORCA obstacle entry for every layout of
-        the pool (files present: a stale one is rebuilt when loaded)."""
+        """Whether the disk cache has a current layout entry (its header read: after a change
+        to the layout code every entry is stale, and the pool then loads as it is drawn) and
+        an ORCA obstacle entry (present) for every layout of the pool."""
         from heronav.layouts import cache
+        from heronav.layouts.registry import source_files
 
         kind = f"orca{self._obstacle_range:g}"
-        return all(
-            cache.entry_path(n).is_file() and cache.entry_path(n, kind).is_file()
-            for n in self.layout_names
-        )
+        for name in self.layout_names:
+            key = cache.layout_key(name, source_files(name))
+            if not cache.is_current(cache.entry_path(name), key):
+                return False
+            if not cache.entry_path(name, kind).is_file():
+                return False
+        return True
 
     def layout(self, li: int) -> Layout:
         """Layout ``li`` of the pool (loaded on first use)."""
