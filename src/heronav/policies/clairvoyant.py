@@ -134,41 +134,30 @@ class SearchInputs(NamedTuple):
     max_states: int
 
 
-@njit(cache=True)
-def _lattice_min(inp, p0x, p0y, p1x, p1y, ns):
-    """The smallest lattice value at ``ns + 1`` evenly spaced points of the step."""
-    lowest = np.inf
+@njit(cache=True, inline="always")
+def _step_code(par, lat, lx0, ly0, lstep, segs, ped_r, active, goal, r_robot, sample_m, t, q0,
+               q1, p0x, p0y, p1x, p1y):  # fmt: skip
+    """The env's outcome code of the step ``p0 -> p1`` from the search's step ``t``, the
+    pedestrians moving from ``q0`` to ``q1`` (the arrays of :class:`SearchInputs` as locals:
+    reading them from the tuple inside this innermost loop costs a reference count each)."""
+    length = math.sqrt((p1x - p0x) ** 2 + (p1y - p0y) ** 2)
+    ns = max(1, int(math.ceil(length / sample_m)))
+    half_diag = 0.5 * math.sqrt(2.0) * lstep
+    lowest = np.inf  # the smallest lattice value at ns + 1 points of the step
     for k in range(0, ns + 1):
         f = k / ns
-        d = _lattice_at(
-            inp.lattice, inp.lattice_x0, inp.lattice_y0, inp.lattice_step,
-            p0x + f * (p1x - p0x), p0y + f * (p1y - p0y),
-        )  # fmt: skip
+        d = _lattice_at(lat, lx0, ly0, lstep, p0x + f * (p1x - p0x), p0y + f * (p1y - p0y))
         if d < lowest:
             lowest = d
-    return lowest
-
-
-@njit(cache=True)
-def _step_code(inp, t, p0x, p0y, p1x, p1y):
-    """The env's outcome code of the step ``p0 -> p1`` from the search's step ``t``."""
-    r_robot = inp.robot_r
-    length = math.sqrt((p1x - p0x) ** 2 + (p1y - p0y) ** 2)
-    ns = max(1, int(math.ceil(length / inp.sample_m)))
-    half_diag = 0.5 * math.sqrt(2.0) * inp.lattice_step
-    lowest = _lattice_min(inp, p0x, p0y, p1x, p1y, ns)
     if lowest + half_diag < r_robot:  # a sample's true clearance is below the radius
         return OUTCOME_COLLISION_OBSTACLE
     d_obst = np.inf  # the lattice shows the step clear (the distance is 1-Lipschitz)
     slack = half_diag + 0.5 * length / ns
     if lowest - slack <= r_robot:
-        d_obst, _ = sweep_segments(p0x, p0y, p1x, p1y, r_robot, inp.segs, 0, inp.segs.shape[0])
-    d_min, hit, _ = sweep_pedestrians(
-        p0x, p0y, p1x, p1y, r_robot + MARGIN_M, inp.peds[t], inp.peds[t + 1], inp.ped_r,
-        inp.active,
-    )  # fmt: skip
-    d_goal = math.sqrt((p1x - inp.goal[0]) ** 2 + (p1y - inp.goal[1]) ** 2) + MARGIN_M
-    code, _ = step_outcome(inp.par, t + 1, hit, d_obst, d_goal, d_min)
+        d_obst, _ = sweep_segments(p0x, p0y, p1x, p1y, r_robot, segs, 0, segs.shape[0])
+    d_min, hit, _ = sweep_pedestrians(p0x, p0y, p1x, p1y, r_robot + MARGIN_M, q0, q1, ped_r, active)
+    d_goal = math.sqrt((p1x - goal[0]) ** 2 + (p1y - goal[1]) ** 2) + MARGIN_M
+    code, _ = step_outcome(par, t + 1, hit, d_obst, d_goal, d_min)
     return code
 
 
@@ -199,17 +188,39 @@ def _search(inp):
     stamp = np.zeros((gh, gw), dtype=np.int32)
     goal_tol = inp.par[P_GOAL_TOL]
     field, f_res = inp.field, inp.field_res
+    par, lat, segs, ped_r, active, peds = (
+        inp.par,
+        inp.lattice,
+        inp.segs,
+        inp.ped_r,
+        inp.active,
+        inp.peds,
+    )
+    lx0, ly0, lstep, r_robot, sample_m = (
+        inp.lattice_x0,
+        inp.lattice_y0,
+        inp.lattice_step,
+        inp.robot_r,
+        inp.sample_m,
+    )
+    n_act = inp.table.shape[0]
+    vel = np.empty((n_act, 2))  # a holonomic robot's motion does not depend on its heading
+    for a in range(n_act):
+        vel[a, 0], vel[a, 1], _ = robot_motion(False, 0.0, inp.table[a, 0], inp.table[a, 1])
     for t in range(n_steps):
         left = n_steps - 1 - t  # steps after this one
+        q0, q1 = peds[t], peds[t + 1]
         free = False  # some candidate of this step is collision-free
         for s in range(lo, hi):
             p0x = pos[s, 0]
             p0y = pos[s, 1]
-            for a in range(inp.table.shape[0]):
-                vx, vy, _ = robot_motion(False, 0.0, inp.table[a, 0], inp.table[a, 1])
-                p1x = p0x + vx * dt
-                p1y = p0y + vy * dt
-                code = _step_code(inp, t, p0x, p0y, p1x, p1y)
+            for a in range(n_act):
+                p1x = p0x + vel[a, 0] * dt
+                p1y = p0y + vel[a, 1] * dt
+                code = _step_code(
+                    par, lat, lx0, ly0, lstep, segs, ped_r, active, goal, r_robot, sample_m, t,
+                    q0, q1, p0x, p0y, p1x, p1y,
+                )  # fmt: skip
                 if code == OUTCOME_COLLISION_HUMAN or code == OUTCOME_COLLISION_OBSTACLE:
                     continue
                 free = True

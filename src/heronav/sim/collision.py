@@ -54,7 +54,7 @@ def segment_segment(ax, ay, bx, by, cx, cy, dx, dy):
     return math.sqrt(best), tb
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sweep_pedestrians(p0x, p0y, p1x, p1y, robot_radius, q0, q1, human_radii, active):
     """The robot's disc swept straight from ``p0`` to ``p1`` against the pedestrians' discs
     swept from ``q0 (N, 2)`` to ``q1 (N, 2)`` over the same step (radii ``(N,)``, ``active
@@ -96,7 +96,7 @@ def sweep_pedestrians(p0x, p0y, p1x, p1y, robot_radius, q0, q1, human_radii, act
     return best, first_i, first_t
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sweep_segments(p0x, p0y, p1x, p1y, robot_radius, segs, lo, hi):
     """The robot's disc swept straight from ``p0`` to ``p1`` against obstacle segments
     ``segs[lo:hi]`` (``(S, 4)`` rows ``ax, ay, bx, by``).
