@@ -1,15 +1,22 @@
-"""Layouts performance: load time per layout, local-map time, path-query time.
+"""Layouts performance: build and cache-load time per layout, local-map time, path-query time.
 
 Run: ``python benchmarks/layouts.py [--all]`` (default: every ProcTHOR house and 30 R2V plans).
 Reference in the same run: a plain numpy one-hot + reshape-max local map (the obvious way), and
 path queries with scikit-image's ``MCP_Geometric`` (``use_skimage_search``; the search before the
 compiled replica, same paths).
+
+The cache rows (``heronav.layouts.cache``, in a temporary folder) time, per layout, building it
+from its source files with the derived data its resets read (``cache.prepare``) and writing the
+entry, then loading it back in a fresh process state (the in-process cache emptied: reading,
+checksums, the derived tables restored), with the entries' sizes.
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import os
+import tempfile
 import time
 
 import numpy as np
@@ -37,6 +44,44 @@ def _naive_local_map(lay, pose, _padded={}):  # noqa: B006 (a deliberate cache)
     return onehot.reshape(NUM_CATEGORIES, 64, 2, 64, 2).max(axis=(2, 4)).astype(np.uint8)
 
 
+def _cache_rows(names: list[str]) -> None:
+    """Build + write, then load, every layout of ``names`` in a temporary layout cache."""
+    from heronav.layouts import cache
+    from heronav.layouts.registry import load_layout
+
+    with tempfile.TemporaryDirectory() as tmp:
+        old = os.environ.get(cache.ENV_VAR)
+        os.environ[cache.ENV_VAR] = tmp
+        try:
+            cache.clear_memory()
+            built, loaded, sizes = {}, {}, {}
+            for name in names:
+                t = time.perf_counter()
+                load_layout(name)
+                built[name] = time.perf_counter() - t
+                sizes[name] = cache.entry_path(name).stat().st_size
+            cache.clear_memory()
+            for name in names:
+                t = time.perf_counter()
+                load_layout(name)
+                loaded[name] = time.perf_counter() - t
+        finally:
+            cache.clear_memory()
+            if old is None:
+                del os.environ[cache.ENV_VAR]
+            else:
+                os.environ[cache.ENV_VAR] = old
+    for src in ("procthor", "r2v"):
+        b = np.array([t for n, t in built.items() if n.startswith(src)]) * 1e3
+        v = np.array([t for n, t in loaded.items() if n.startswith(src)]) * 1e3
+        mb = np.array([x for n, x in sizes.items() if n.startswith(src)]) / 1e6
+        print(
+            f"cache {src:8s} build+write mean {b.mean():6.1f} ms  load mean {v.mean():5.2f} ms"
+            f"  median {np.median(v):5.2f} ms  max {v.max():5.2f} ms  entry {mb.mean():4.2f} MB"
+            f" (max {mb.max():4.2f})"
+        )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--all", action="store_true", help="all 300 R2V plans")
@@ -56,6 +101,7 @@ def main() -> None:
             f"load {src:8s} n={len(v):3d}  mean {v.mean():6.1f} ms  median {np.median(v):6.1f} ms"
             f"  max {v.max():6.1f} ms"
         )
+    _cache_rows(names)
     lay = layouts["procthor/houses_20/house_3"]
     rng = np.random.default_rng(0)
     poses = [sample_start_goal(lay, rng, 0.3)[0] for _ in range(50)]

@@ -89,6 +89,17 @@ def test_a_cached_layout_equals_a_fresh_build(name):
     assert load_layout(name) is loaded  # then from memory
 
 
+def test_entries_hold_the_derived_data_of_the_default_env_config():
+    from heronav.sim import EnvConfig
+
+    cfg = EnvConfig()
+    assert {cfg.crowd.radius_m, cfg.robot.radius_m} <= set(cache.RESET_RADII_M)
+    assert cfg.scenario.clearance_m in cache.RESET_CLEARANCES_M
+    lay = load_layout(NAMES[0])
+    for key in (("search_grid", 0.3), ("goal_sampler", 0.3), ("free_cells", 0.35)):
+        assert key in lay._cache
+
+
 def test_entries_live_under_the_cache_folder_of_the_environment(tmp_path):
     load_layout(NAMES[0])
     path = cache.entry_path(NAMES[0])

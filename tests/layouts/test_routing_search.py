@@ -278,3 +278,6 @@ def test_distances_within_equal_the_cut_field(name):
             np.testing.assert_array_equal(ref_dist, field[want])
     ws = routing._WORK
     assert np.isinf(ws.cum).all() and (ws.heads == -1).all() and not (ws.prv == -2).any()
+    grown = routing._Workspace()
+    grown.fit(ws.size + 1000)  # fresh arrays: none may read as a cell already taken
+    assert not (grown.prv == -2).any() and np.isinf(grown.cum).all()

@@ -13,7 +13,16 @@ import numpy as np
 from heronav.geometry import cell_centres
 from heronav.layouts.categories import CATEGORY_IDS
 from heronav.layouts.layout import Layout, distance_transform
-from heronav.layouts.routing import BODY_RADIUS_M, UnreachableError, components, traversable
+from heronav.layouts.routing import (
+    BODY_RADIUS_M,
+    UnreachableError,
+    _far_message,
+    _grid,
+    _snap,
+    components,
+    snap_to_free,
+    traversable,
+)
 from heronav.layouts.sampling import free_cells
 
 DWELL_S: dict[str, tuple[float, float]] = {
@@ -123,8 +132,6 @@ class _GoalSampler:
     def __init__(
         self, layout: Layout, radius_m: float, *, att_labels: np.ndarray | None = None
     ) -> None:
-        from heronav.layouts.routing import _grid
-
         self.grid = _grid(layout, radius_m)
         self.att = attractors(layout, radius_m)
         self.cells = free_cells(layout, radius_m)
@@ -175,13 +182,11 @@ def sample_pedestrian_goal(
 
     Draws as before the cached tables (``_GoalSampler``): ``rng.random()`` for the choice, an
     attractor index in the pedestrian's component and its dwell, else up to 100 free points
-    (``sample_free_points(layout, rng, 1)``) until one is in that component.
+    (``sample_free_points(layout, rng, 1)``'s draw) until one is in that component.
 
     Returns:
         ``(goal_xy, dwell_s)``.
     """
-    from heronav.layouts.routing import _far_message, _snap, snap_to_free
-
     gs = _goal_sampler(layout, radius_m)
     p = np.asarray(from_xy, dtype=np.float64)
     if p.shape != (2,):
@@ -200,7 +205,8 @@ def sample_pedestrian_goal(
     if not n_cells:
         raise ValueError(f"{layout.name}: no free cell with clearance {radius_m} m")
     for _ in range(100):
-        x, y, label = gs.free_point(int(rng.integers(n_cells, size=1)[0]))
+        # rng.integers(n) draws as sample_free_points' rng.integers(n, size=1)[0]
+        x, y, label = gs.free_point(int(rng.integers(n_cells)))
         if label == comp:
             return np.array([x, y]), 0.0
     return np.asarray(from_xy, dtype=np.float64).copy(), 0.0

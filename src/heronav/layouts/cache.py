@@ -57,8 +57,9 @@ RESET_RADII_M: tuple[float, ...] = (0.3,)
 default env config (``routing.BODY_RADIUS_M``). Other radii are derived in memory on first use."""
 RESET_CLEARANCES_M: tuple[float, ...] = (0.35,)
 """Start/goal clearances whose free cells an entry holds (the default ``scenario.clearance_m``)."""
-CODE_MODULES: tuple[str, ...] = ("heronav", "heronav.geometry", "heronav.layouts")
-"""Packages whose source files (``*.py`` of the package folder) enter the layout entries' key."""
+CODE_MODULES: tuple[str, ...] = ("heronav.geometry", "heronav.layouts")
+"""Packages whose source files (``*.py`` of the package folder) enter the layout entries' key
+(with the package version)."""
 
 _MAGIC = b"HNCACHE\x01"
 _PREFIX = struct.Struct("<8sQII")  # magic, header bytes, header CRC-32, payload CRC-32

@@ -342,7 +342,7 @@ class _Workspace(threading.local):
         self.refs = np.empty(size, dtype=np.int32)
         self.heads = np.full(_N_BINS, -1, dtype=np.int32)
         self.nxt = np.empty(size, dtype=np.int32)
-        self.prv = np.empty(size, dtype=np.int32)
+        self.prv = np.full(size, -1, dtype=np.int32)  # never -2 outside a search (_within)
 
     def fit(self, size: int) -> _Workspace:
         if size > self.size:
