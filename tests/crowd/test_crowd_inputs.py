@@ -7,17 +7,6 @@ from heronav.crowd import ObstacleBatch, ObstacleSet, OrcaParams, orca_velocitie
 from heronav.crowd.scenarios import rectangle
 
 
-def _agents(n=4, seed=0):
-    rng = np.random.default_rng(seed)
-    return (
-        rng.uniform(-2, 2, (n, 2)),
-        rng.uniform(-1, 1, (n, 2)),
-        rng.uniform(-1, 1, (n, 2)),
-        np.full(n, 0.3),
-        np.ones(n),
-    )
-
-
 @pytest.mark.parametrize(
     ("index", "value", "name"),
     [
@@ -29,19 +18,18 @@ def _agents(n=4, seed=0):
         (4, np.ones(5), "max_speeds"),
     ],
 )
-def test_bad_agent_arrays_name_the_argument(index, value, name):
-    args = list(_agents())
+def test_bad_agent_arrays_name_the_argument(index, value, name, agents):
+    args = list(agents)
     args[index] = value
     with pytest.raises(ValueError, match=name):
         orca_velocities(*args, None, OrcaParams())
 
 
-def test_bad_responsibility_and_params():
-    args = _agents()
+def test_bad_responsibility_and_params(agents):
     with pytest.raises(ValueError, match="responsibility"):
-        orca_velocities(*args, None, OrcaParams(), responsibility=np.full((4, 4), 1.5))
+        orca_velocities(*agents, None, OrcaParams(), responsibility=np.full((4, 4), 1.5))
     with pytest.raises(ValueError, match="responsibility"):
-        orca_velocities(*args, None, OrcaParams(), responsibility=np.full((3, 3), 0.5))
+        orca_velocities(*agents, None, OrcaParams(), responsibility=np.full((3, 3), 0.5))
     with pytest.raises(ValueError, match="time_step"):
         OrcaParams(time_step=0.0)
     with pytest.raises(ValueError, match="max_neighbors"):

@@ -12,7 +12,13 @@ from heronav.crowd import (
     orca_velocities,
     personalities,
 )
-from heronav.crowd.orca import OBS_HEADER, _check_params, _range_key, _velocities, prepare_agents
+from heronav.crowd.orca import (
+    OBS_HEADER,
+    _check_params,
+    _velocities,
+    obstacle_range,
+    prepare_agents,
+)
 from heronav.crowd.scenarios import circle_crossing, pref_toward, rectangle, ring_of_rectangles
 from heronav.crowd.validation import KINDS, random_case
 
@@ -127,7 +133,7 @@ def test_converted_arguments_give_the_same_velocities():
 
 def test_range_and_params_changes_between_calls():
     """The same shape with other speeds (another obstacle range, other cell lists) and other
-    parameters: still the fresh selection's velocities, and the cell lists of _range_key."""
+    parameters: still the fresh selection's velocities, and the cell lists of obstacle_range."""
     pos, vel, pref, radii, vmax, polys = random_case("l_u_shapes", 5)
     obs = ObstacleSet.from_polygons(polys)
     for scale, params in [(1.0, PARAMS), (2.5, PARAMS), (1.0, OrcaParams(time_horizon_obst=2.0))]:
@@ -135,7 +141,7 @@ def test_range_and_params_changes_between_calls():
         new = orca_velocities(pos, vel, pref, radii, speeds, obs, params)
         np.testing.assert_array_equal(new, _fresh(pos, vel, pref, radii, speeds, obs, params))
         used = obs._shared_batch._call_buffer[OBS_HEADER : OBS_HEADER + 1].view(np.float64)[0]
-        assert used == _range_key(params, speeds, radii)
+        assert used == obstacle_range(params, speeds, radii)
 
 
 def test_one_and_no_agents():
@@ -143,17 +149,6 @@ def test_one_and_no_agents():
     np.testing.assert_allclose(one, [[2**-0.5, 2**-0.5]])  # the preferred velocity, clipped
     none = orca_velocities(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros((0, 2)), [], [], None)
     assert none.shape == (0, 2)
-
-
-def _agents(n=4, seed=0):
-    rng = np.random.default_rng(seed)
-    return [
-        rng.uniform(-2, 2, (n, 2)),
-        rng.uniform(-1, 1, (n, 2)),
-        rng.uniform(-1, 1, (n, 2)),
-        np.full(n, 0.3),
-        np.ones(n),
-    ]
 
 
 @pytest.mark.parametrize(
@@ -172,27 +167,25 @@ def _agents(n=4, seed=0):
         (4, (0,), np.inf, r"max_speeds: .* found inf"),
     ],
 )
-def test_bad_values_are_named_on_every_call(obstacles, index, where, value, message):
-    args = _agents()
-    orca_velocities(*args, obstacles)  # the shape is known from here on
-    bad = [a.copy() for a in args]
+def test_bad_values_are_named_on_every_call(obstacles, index, where, value, message, agents):
+    orca_velocities(*agents, obstacles)  # the shape is known from here on
+    bad = [a.copy() for a in agents]
     bad[index][where] = value
     for _ in range(2):
         with pytest.raises(ValueError, match=message):
             orca_velocities(*bad, obstacles)
-    np.testing.assert_array_equal(orca_velocities(*args, obstacles), _fresh(*args, obstacles))
+    np.testing.assert_array_equal(orca_velocities(*agents, obstacles), _fresh(*agents, obstacles))
 
 
-def test_bad_responsibility_is_named_on_every_call():
-    args = _agents()
+def test_bad_responsibility_is_named_on_every_call(agents):
     alpha = np.full((4, 4), 0.5)
-    orca_velocities(*args, None, None, alpha)
+    orca_velocities(*agents, None, None, alpha)
     for value in (1.5, -0.2, np.nan):
         bad = alpha.copy()
         bad[2, 1] = value
         for _ in range(2):
             with pytest.raises(ValueError, match=r"responsibility: .*\[0, 1\].* index \(2, 1\)"):
-                orca_velocities(*args, None, None, bad)
+                orca_velocities(*agents, None, None, bad)
 
 
 @pytest.mark.parametrize(
@@ -210,19 +203,17 @@ def test_bad_responsibility_is_named_on_every_call():
         (4, np.float64(1.0), r"max_speeds: expected shape \(4,\).*got \(\)"),
     ],
 )
-def test_bad_shapes_are_named_on_every_call(index, value, message):
-    args = _agents()
-    orca_velocities(*args, None)
-    bad = list(args)
+def test_bad_shapes_are_named_on_every_call(index, value, message, agents):
+    orca_velocities(*agents, None)
+    bad = list(agents)
     bad[index] = value
     for _ in range(2):
         with pytest.raises(ValueError, match=message):
             orca_velocities(*bad, None)
 
 
-def test_bad_optional_shapes_are_named_on_every_call():
-    args = _agents()
-    orca_velocities(*args, None, None, np.full((4, 4), 0.5), active=np.ones(4, bool))
+def test_bad_optional_shapes_are_named_on_every_call(agents):
+    orca_velocities(*agents, None, None, np.full((4, 4), 0.5), active=np.ones(4, bool))
     for kwargs, message in [
         ({"responsibility": np.full((3, 3), 0.5)}, r"responsibility: expected shape \(4, 4\)"),
         ({"active": np.ones(5, bool)}, r"active: expected shape \(4,\).*got \(5,\)"),
@@ -230,13 +221,13 @@ def test_bad_optional_shapes_are_named_on_every_call():
     ]:
         for _ in range(2):
             with pytest.raises(ValueError, match=message):
-                orca_velocities(*args, None, **kwargs)
+                orca_velocities(*agents, None, **kwargs)
 
 
-def test_env_layout_out_of_range_is_named():
+def test_env_layout_out_of_range_is_named(agents):
     sets = [ObstacleSet.from_polygons([rectangle((0, 0), 1, 1, 0)]) for _ in range(2)]
     batch = ObstacleBatch(sets, np.array([0, 1]))
-    args = [np.stack([a, a]) for a in _agents()]
+    args = [np.stack([a, a]) for a in agents]
     orca_velocities(*args, batch)
     batch.env_layout[1] = 2
     with pytest.raises(ValueError, match=r"obstacles: env_layout \[0, 2\] .* \[0, 2\)"):

@@ -21,8 +21,10 @@ from heronav.crowd._vec import dist_sq_point_segment
 
 
 @njit(cache=True, error_model="numpy")
-def _edge_clearance(x, y, lay, obs_f, obs_i, grid_f, grid_i, cell_ptr, cell_items):
-    """Distance from ``(x, y)`` to the nearest edge listed in its cell (inf if none)."""
+def _edge_clearance(x, y, lay, obs):
+    """Distance from ``(x, y)`` to the nearest edge listed in its cell of layout ``lay`` of the
+    obstacle arrays ``obs`` (inf if none)."""
+    obs_f, obs_i, grid_f, grid_i, cell_ptr, cell_items = obs
     ncols = grid_i[lay, 0]
     if ncols == 0:
         return math.inf
@@ -49,17 +51,14 @@ def guard_env(
     flags,
     params_f,
     lay,
-    obs_f,
-    obs_i,
-    grid_f,
-    grid_i,
-    cell_ptr,
-    cell_items,
+    obs,
     halvings,
 ):
     """Scale the new velocities ``vel[e]`` in place so that no new contact arises (module doc).
 
-    ``agent_f[e, i, 0]`` is the radius, ``params_f[3]`` the time step, ``params_f[4]`` the slack.
+    ``agent_f[e, i, 0]`` is the radius, ``params_f[3]`` the time step, ``params_f[4]`` the slack;
+    ``obs = (obs_f, obs_i, grid_f, grid_i, cell_ptr, cell_items)`` are the obstacle arrays
+    (:class:`~heronav.crowd.orca.PackedObstacles`), ``lay`` the env's layout in them.
     Returns the number of agents whose step was shortened.
     """
     n = pos.shape[1]
@@ -74,19 +73,9 @@ def guard_env(
                 continue
             xi = pos[e, i, 0] + scale[i] * vel[e, i, 0] * dt
             yi = pos[e, i, 1] + scale[i] * vel[e, i, 1] * dt
-            clear = _edge_clearance(xi, yi, lay, obs_f, obs_i, grid_f, grid_i, cell_ptr, cell_items)
+            clear = _edge_clearance(xi, yi, lay, obs)
             if clear < agent_f[e, i, 0] - slack:
-                now = _edge_clearance(
-                    pos[e, i, 0],
-                    pos[e, i, 1],
-                    lay,
-                    obs_f,
-                    obs_i,
-                    grid_f,
-                    grid_i,
-                    cell_ptr,
-                    cell_items,
-                )
+                now = _edge_clearance(pos[e, i, 0], pos[e, i, 1], lay, obs)
                 if clear < now:
                     scale[i] = 0.0 if final else 0.5 * scale[i]
                     changed = True
@@ -131,38 +120,10 @@ def guard_env(
 
 
 @njit(cache=True, error_model="numpy")
-def guard_contacts(
-    pos,
-    vel,
-    agent_f,
-    flags,
-    params_f,
-    env_layout,
-    obs_f,
-    obs_i,
-    grid_f,
-    grid_i,
-    cell_ptr,
-    cell_items,
-    halvings,
-):
-    """:func:`guard_env` for every env; returns the number of shortened steps."""
+def guard_contacts(pos, vel, agent_f, flags, params_f, env_layout, obs, halvings):
+    """:func:`guard_env` for every env (env ``e`` in layout ``env_layout[e]`` of ``obs``);
+    returns the number of shortened steps."""
     total = 0
     for e in range(pos.shape[0]):
-        total += guard_env(
-            e,
-            pos,
-            vel,
-            agent_f,
-            flags,
-            params_f,
-            env_layout[e],
-            obs_f,
-            obs_i,
-            grid_f,
-            grid_i,
-            cell_ptr,
-            cell_items,
-            halvings,
-        )
+        total += guard_env(e, pos, vel, agent_f, flags, params_f, env_layout[e], obs, halvings)
     return total

@@ -4,14 +4,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from heronav.crowd.kernel import HEADER, advance_packed, scratch_sizes
+from heronav.crowd.kernel import (
+    HEADER,
+    advance_packed,
+    index_history,
+    obstacle_buffer,
+    scratch_sizes,
+)
 from heronav.crowd.obstacles import ObstacleSet
 from heronav.crowd.orca import (
     ObstacleBatch,
     _check_params,
     _env_layout,
-    _range_key,
     _resolve_obstacles,
+    obstacle_range,
     params_array,
     prepare_agents,
 )
@@ -85,7 +91,7 @@ class Crowd:
         self._env_layout = _env_layout(batch_obs, ag.n_env).copy()
         self._n_layouts = len(batch_obs.sets)
         self._packed = batch_obs.packed(
-            _range_key(self.params, self._agent_f[..., 1], self._agent_f[..., 0])
+            obstacle_range(self.params, self._agent_f[..., 1], self._agent_f[..., 0])
         )
         self._params_f = params_array(self.params, contact_slack_m)
         self._settings = np.array(
@@ -96,29 +102,16 @@ class Crowd:
         self._work_f = np.empty(nf)
         self._work_i = np.empty(ni, dtype=np.int64)
         self._n_steps = 1
-        e, n = self._pos.shape[:2]
-        # neighbour history: the others of each agent, in index order to start with
-        others = np.array([[j for j in range(n) if j != i] for i in range(n)], dtype=np.int64)
-        self._nb_order = np.ascontiguousarray(
-            np.broadcast_to(others.reshape(n, max(n - 1, 0)), (e, n, max(n - 1, 0)))
-        ).copy()
+        self._nb_order = index_history(*self._pos.shape[:2])
         self._pack_buffers()
 
     def _pack_buffers(self) -> None:
         """Copy the kernel's arrays into one float and one int buffer (:func:`advance_packed`)
         and re-point the attributes at views of them, so that live edits reach the kernel."""
         pk = self._packed
-        floats = [self._agent_f, self._alpha, pk.obs_f, pk.grid_f, self._params_f, self._work_f]
-        ints = [
-            self._env_layout,
-            self._nb_order,
-            self._settings,
-            pk.obs_i,
-            pk.grid_i,
-            pk.cell_ptr,
-            pk.cell_items,
-            self._work_i,
-        ]
+        obs_buf = obstacle_buffer(pk.range_m, pk.max_cand, pk.kernel_args)
+        floats = [self._agent_f, self._alpha, self._params_f, self._work_f]
+        ints = [self._env_layout, self._nb_order, self._settings, obs_buf, self._work_i]
         f_off = np.cumsum([0] + [a.size for a in floats])
         i_off = HEADER + np.cumsum([0] + [a.size for a in ints])
         fbuf = np.empty(int(f_off[-1]))
@@ -132,13 +125,12 @@ class Crowd:
             views.append(ibuf[o : o + arr.size].reshape(arr.shape))
         e, n = self._pos.shape[:2]
         ibuf[:HEADER] = [
-            e, n, pk.obs_f.shape[0], pk.grid_f.shape[0], pk.cell_ptr.size, pk.cell_items.size,
-            self._alpha.shape[0], int(self._use_alpha),
-            *f_off[:5], f_off[5], self._work_f.size,
-            *i_off[:7], i_off[7], self._work_i.size, self._alpha.shape[1],
+            e, n, self._alpha.shape[0], self._alpha.shape[1], int(self._use_alpha),
+            *f_off[:4], self._work_f.size,
+            *i_off[:4], obs_buf.size, i_off[4], self._work_i.size,
         ]  # fmt: skip
-        (self._agent_f, self._alpha, _, _, self._params_f, self._work_f,
-         self._env_layout, self._nb_order, self._settings, *_, self._work_i) = views  # fmt: skip
+        (self._agent_f, self._alpha, self._params_f, self._work_f,
+         self._env_layout, self._nb_order, self._settings, _, self._work_i) = views  # fmt: skip
         self._fbuf = fbuf
         self._ibuf = ibuf
 

@@ -6,7 +6,7 @@ order; the ``max_neighbors`` nearest agents within ``neighbor_dist``; obstacle l
 lines; LP2, and LP3 where LP2 fails. The step is synchronous: every agent sees the pre-step state.
 
 Array layout (struct of arrays, leading env axis ``E``; see :class:`~heronav.crowd.orca.
-PackedObstacles` for the obstacle arrays):
+PackedObstacles` for the obstacle arrays, passed as one tuple ``obs``):
 
 * ``agent_f[e, i] = (radius, max_speed, pref_speed)``; ``flags[e, i] = (active, visible)``;
 * ``params_f = (neighbor_dist, time_horizon, time_horizon_obst, time_step, contact_slack)``.
@@ -222,12 +222,7 @@ def env_velocities(
     alpha,
     use_alpha,
     lay,
-    obs_f,
-    obs_i,
-    grid_f,
-    grid_i,
-    cell_ptr,
-    cell_items,
+    obs,
     params_f,
     max_neighbors,
     nb_order,
@@ -237,10 +232,13 @@ def env_velocities(
 ):
     """New velocities ``out[e, i]`` of env ``e`` (inactive agents get zero).
 
-    With ``use_order``, ``nb_order[e, i, :N-1]`` holds agent i's other agents in the order of
-    their distance at the previous step, and is updated (:func:`_ordered_neighbours`).
-    Agent distances are computed once per pair (:func:`_distances`).
+    ``obs = (obs_f, obs_i, grid_f, grid_i, cell_ptr, cell_items)`` (:class:`~heronav.crowd.
+    orca.PackedObstacles`), ``lay`` the env's layout in them. With ``use_order``,
+    ``nb_order[e, i, :N-1]`` holds agent i's other agents in the order of their distance at the
+    previous step, and is updated (:func:`_ordered_neighbours`). Agent distances are computed
+    once per pair (:func:`_distances`).
     """
+    obs_f, obs_i, grid_f, grid_i, cell_ptr, cell_items = obs
     lines, ob_d, ob_id, ag_d, ag_id, cand_d, cand_id, dist = scratch
     qx = lines[0]
     qy = lines[1]
@@ -351,6 +349,110 @@ def env_velocities(
         out[e, i, 1] = ry
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _index_order(e, nb_order):
+    """``nb_order[e, i]``: the agents other than i, by index."""
+    n = nb_order.shape[1]
+    for i in range(n):
+        t = 0
+        for j in range(n):
+            if j != i:
+                nb_order[e, i, t] = j
+                t += 1
+
+
+@njit(cache=True, error_model="numpy")
+def index_history(n_env, n_agents):
+    """A neighbour history ``nb_order`` ``(E, N, N - 1)`` that holds no history yet: every
+    agent's others by index (:func:`_index_order`)."""
+    nb_order = np.empty((n_env, n_agents, max(n_agents - 1, 0)), dtype=np.int64)
+    for e in range(n_env):
+        _index_order(e, nb_order)
+    return nb_order
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _ties_by_index(e, dist, flags, nb_order, nd_sq, max_neighbors):
+    """Whether, for every active agent i of env ``e``, the equidistant agents among its
+    selected neighbours, and those tied with them, stand in ``nb_order[e, i]`` by index.
+
+    ``nb_order[e, i]`` is sorted by ``dist[i]`` (:func:`_ordered_neighbours`), and its first
+    ``max_neighbors`` within ``nd_sq`` are i's neighbours; with ties by index they are those
+    of a fresh selection (:func:`_selected_neighbours`, the first of equals first)."""
+    if max_neighbors == 0:
+        return True
+    for i in range(dist.shape[0]):
+        if not flags[e, i, 0]:
+            continue
+        for t in range(1, nb_order.shape[2]):
+            a = nb_order[e, i, t - 1]
+            d = dist[i, a]
+            if not d < nd_sq:
+                break
+            b = nb_order[e, i, t]
+            if dist[i, b] == d:
+                if b < a:
+                    return False
+            elif t >= max_neighbors:  # the runs from t on are not selected
+                break
+    return True
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def history_velocities(
+    pos,
+    vel,
+    pref,
+    agent_f,
+    flags,
+    alpha,
+    use_alpha,
+    env_layout,
+    obs,
+    params_f,
+    max_neighbors,
+    nb_order,
+    scratch,
+    out,
+):
+    """New velocities ``out[e, i]`` of every env from the neighbour history ``nb_order``
+    (:func:`env_velocities` with ``use_order``), exactly those of a fresh selection
+    (:func:`orca_batch`) whatever the history holds: where the history leaves equidistant
+    neighbours out of index order (:func:`_ties_by_index`), the env is computed again from
+    index order.
+
+    :func:`advance` keeps the history's order of exact ties instead, and :func:`orca_batch`
+    selects anew; both loop over :func:`env_velocities` themselves (a loop shared with
+    :func:`advance`, inlined or not, measured 0.3 us slower per 20-agent ``Crowd.step``, of
+    about 6.5 us: numba counted references to the arrays handed to it).
+    """
+    dist = scratch[7]
+    nd_sq = params_f[0] * params_f[0]
+    for e in range(pos.shape[0]):
+        for attempt in range(2):
+            env_velocities(
+                e,
+                pos,
+                vel,
+                pref,
+                agent_f,
+                flags,
+                alpha,
+                use_alpha,
+                env_layout[e],
+                obs,
+                params_f,
+                max_neighbors,
+                nb_order,
+                True,
+                scratch,
+                out,
+            )
+            if attempt == 1 or _ties_by_index(e, dist, flags, nb_order, nd_sq, max_neighbors):
+                break
+            _index_order(e, nb_order)
+
+
 @njit(cache=True, error_model="numpy")
 def orca_batch(
     pos,
@@ -361,22 +463,14 @@ def orca_batch(
     alpha,
     use_alpha,
     env_layout,
-    obs_f,
-    obs_i,
-    grid_f,
-    grid_i,
-    cell_ptr,
-    cell_items,
+    obs,
     params_f,
     max_neighbors,
     max_cand,
     out,
 ):
-    """New velocities ``out[e, i]`` for every env; ``alpha[e, i, j]`` when ``use_alpha``.
-
-    This loop and :func:`advance`'s each call :func:`env_velocities` with a literal
-    ``use_order``: a shared loop function taking it as an argument measured 6-25 % slower.
-    """
+    """New velocities ``out[e, i]`` for every env, every agent's neighbours selected anew;
+    ``alpha[e, i, j]`` when ``use_alpha``."""
     nb_order = np.zeros((1, 1, 1), dtype=np.int64)
     scratch = _scratch(
         max_cand, max_neighbors, pos.shape[1], np.empty(0), np.empty(0, dtype=np.int64)
@@ -392,12 +486,7 @@ def orca_batch(
             alpha,
             use_alpha,
             env_layout[e],
-            obs_f,
-            obs_i,
-            grid_f,
-            grid_i,
-            cell_ptr,
-            cell_items,
+            obs,
             params_f,
             max_neighbors,
             nb_order,
@@ -434,12 +523,7 @@ def advance(
     alpha,
     use_alpha,
     env_layout,
-    obs_f,
-    obs_i,
-    grid_f,
-    grid_i,
-    cell_ptr,
-    cell_items,
+    obs,
     params_f,
     settings,
     nb_order,
@@ -451,8 +535,9 @@ def advance(
     ``state[0..4] = (pos, vel, goals, pref, new_vel)``, each ``(E, N, 2)``;
     ``settings = (max_neighbors, max_cand, contact_guard, n_steps)``. Per step: preferred
     velocity toward the goal, ORCA, the contact guard (if set), then ``p <- p + v dt`` (``vel``
-    gets the velocity travelled). ``nb_order`` is the history of :func:`_ordered_neighbours`;
-    ``work_f``/``work_i`` are work buffers (:func:`scratch_sizes`), kept between calls.
+    gets the velocity travelled). ``nb_order`` is the history of :func:`_ordered_neighbours`
+    (exact ties keep its order); ``work_f``/``work_i`` are work buffers
+    (:func:`scratch_sizes`), kept between calls.
     """
     pos = state[0]
     vel = state[1]
@@ -475,12 +560,7 @@ def advance(
                 alpha,
                 use_alpha,
                 env_layout[e],
-                obs_f,
-                obs_i,
-                grid_f,
-                grid_i,
-                cell_ptr,
-                cell_items,
+                obs,
                 params_f,
                 max_neighbors,
                 nb_order,
@@ -489,21 +569,7 @@ def advance(
                 new_vel,
             )
         if settings[2]:
-            guard_contacts(
-                pos,
-                new_vel,
-                agent_f,
-                flags,
-                params_f,
-                env_layout,
-                obs_f,
-                obs_i,
-                grid_f,
-                grid_i,
-                cell_ptr,
-                cell_items,
-                6,
-            )
+            guard_contacts(pos, new_vel, agent_f, flags, params_f, env_layout, obs, 6)
         for e in range(pos.shape[0]):
             for i in range(pos.shape[1]):
                 vel[e, i, 0] = new_vel[e, i, 0]
@@ -515,7 +581,52 @@ def advance(
 OBS_I_COLS = 10
 """Columns of ``obs_i`` (:class:`~heronav.crowd.orca.PackedObstacles`)."""
 
-HEADER = 25
+OBS_HEADER = 5
+"""Length of the header of an obstacle buffer (:func:`obstacle_buffer`)."""
+
+
+def obstacle_buffer(range_m: float, max_cand: int, obs: tuple) -> np.ndarray:
+    """The obstacle arrays ``obs = (obs_f, obs_i, grid_f, grid_i, cell_ptr, cell_items)`` of
+    :class:`~heronav.crowd.orca.PackedObstacles` in one int64 buffer, read back by
+    :func:`obstacle_arrays`: ``(V, L, P, I, max_cand)``, the float64 bits of ``(range_m,
+    obs_f, grid_f)``, then ``obs_i, grid_i, cell_ptr, cell_items``, each array flattened."""
+    obs_f, obs_i, grid_f, grid_i, cell_ptr, cell_items = obs
+    head = [obs_f.shape[0], grid_f.shape[0], cell_ptr.size, cell_items.size, max_cand]
+    floats = np.concatenate([[range_m], obs_f.ravel(), grid_f.ravel()])
+    ints = [obs_i.ravel(), grid_i.ravel(), cell_ptr, cell_items]
+    return np.concatenate([np.array(head, dtype=np.int64), floats.view(np.int64), *ints])
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def obstacle_arrays(obs_buf):
+    """``(range_m, max_cand, obs)`` of an :func:`obstacle_buffer`, ``obs`` as views into it."""
+    v = obs_buf[0]
+    n_lay = obs_buf[1]
+    n_ptr = obs_buf[2]
+    n_items = obs_buf[3]
+    o = OBS_HEADER
+    floats = obs_buf[o : o + 1 + 5 * v + 3 * n_lay].view(np.float64)
+    obs_f = floats[1 : 1 + 5 * v].reshape((v, 5))
+    grid_f = floats[1 + 5 * v :].reshape((n_lay, 3))
+    o += 1 + 5 * v + 3 * n_lay
+    obs_i = obs_buf[o : o + OBS_I_COLS * v].reshape((v, OBS_I_COLS))
+    o += OBS_I_COLS * v
+    grid_i = obs_buf[o : o + 3 * n_lay].reshape((n_lay, 3))
+    o += 3 * n_lay
+    cell_ptr = obs_buf[o : o + n_ptr]
+    cell_items = obs_buf[o + n_ptr : o + n_ptr + n_items]
+    return floats[0], obs_buf[4], (obs_f, obs_i, grid_f, grid_i, cell_ptr, cell_items)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def cell_range(time_horizon_obst, max_speed, max_radius):
+    """The obstacle range the cell lists are built for, given the largest speed and radius of
+    the agents: ``time_horizon_obst * max_speed + max_radius`` (the farthest an agent looks
+    for obstacle edges), rounded up to a multiple of 0.5 m so that few ranges are built."""
+    return np.ceil((time_horizon_obst * max_speed + max_radius) * 2.0) / 2.0
+
+
+HEADER = 17
 """Length of the header of :func:`advance_packed`'s int buffer (see :class:`~heronav.crowd.
 crowd.Crowd`, which builds the buffers)."""
 
@@ -526,45 +637,33 @@ def advance_packed(state, fbuf, ibuf, flags):
 
     A Python call costs about 0.2 us per array argument, which matters when one env of a few
     agents is stepped per call. ``ibuf[:HEADER]`` holds the dimensions and the offsets:
-    ``E, N, V, L, P, I, A0, use_alpha``, then the offsets of ``agent_f, alpha, obs_f, grid_f,
-    params_f, work_f`` in ``fbuf`` and ``nf``, then those of ``env_layout, nb_order, settings,
-    obs_i, grid_i, cell_ptr, cell_items, work_i`` in ``ibuf`` and ``ni``, and ``alpha``'s
-    second dimension.
+    ``E, N, A0, A1, use_alpha`` (``alpha`` is ``(A0, A1, A1)``), then the offsets of
+    ``agent_f, alpha, params_f, work_f`` in ``fbuf`` and ``nf``, then those of ``env_layout,
+    nb_order, settings``, the offset and length of the :func:`obstacle_buffer`, and the
+    offset of ``work_i`` in ``ibuf`` and ``ni``.
     """
     e = ibuf[0]
     n = ibuf[1]
-    v = ibuf[2]
-    n_lay = ibuf[3]
-    a0 = ibuf[6]
-    a1 = ibuf[24]
-    agent_f = fbuf[ibuf[8] : ibuf[8] + e * n * 3].reshape((e, n, 3))
-    alpha = fbuf[ibuf[9] : ibuf[9] + a0 * a1 * a1].reshape((a0, a1, a1))
-    obs_f = fbuf[ibuf[10] : ibuf[10] + v * 5].reshape((v, 5))
-    grid_f = fbuf[ibuf[11] : ibuf[11] + n_lay * 3].reshape((n_lay, 3))
-    params_f = fbuf[ibuf[12] : ibuf[12] + 5]
-    work_f = fbuf[ibuf[13] : ibuf[13] + ibuf[14]]
-    env_layout = ibuf[ibuf[15] : ibuf[15] + e]
+    a0 = ibuf[2]
+    a1 = ibuf[3]
+    agent_f = fbuf[ibuf[5] : ibuf[5] + e * n * 3].reshape((e, n, 3))
+    alpha = fbuf[ibuf[6] : ibuf[6] + a0 * a1 * a1].reshape((a0, a1, a1))
+    params_f = fbuf[ibuf[7] : ibuf[7] + 5]
+    work_f = fbuf[ibuf[8] : ibuf[8] + ibuf[9]]
+    env_layout = ibuf[ibuf[10] : ibuf[10] + e]
     m = max(n - 1, 0)
-    nb_order = ibuf[ibuf[16] : ibuf[16] + e * n * m].reshape((e, n, m))
-    settings = ibuf[ibuf[17] : ibuf[17] + 4]
-    obs_i = ibuf[ibuf[18] : ibuf[18] + v * OBS_I_COLS].reshape((v, OBS_I_COLS))
-    grid_i = ibuf[ibuf[19] : ibuf[19] + n_lay * 3].reshape((n_lay, 3))
-    cell_ptr = ibuf[ibuf[20] : ibuf[20] + ibuf[4]]
-    cell_items = ibuf[ibuf[21] : ibuf[21] + ibuf[5]]
-    work_i = ibuf[ibuf[22] : ibuf[22] + ibuf[23]]
+    nb_order = ibuf[ibuf[11] : ibuf[11] + e * n * m].reshape((e, n, m))
+    settings = ibuf[ibuf[12] : ibuf[12] + 4]
+    obs = obstacle_arrays(ibuf[ibuf[13] : ibuf[13] + ibuf[14]])[2]
+    work_i = ibuf[ibuf[15] : ibuf[15] + ibuf[16]]
     advance(
         state,
         agent_f,
         flags,
         alpha,
-        ibuf[7] != 0,
+        ibuf[4] != 0,
         env_layout,
-        obs_f,
-        obs_i,
-        grid_f,
-        grid_i,
-        cell_ptr,
-        cell_items,
+        obs,
         params_f,
         settings,
         nb_order,

@@ -21,9 +21,13 @@ from numba import njit, types
 
 from heronav.crowd.contact import guard_contacts
 from heronav.crowd.kernel import (
-    OBS_I_COLS,
+    OBS_HEADER,
     _scratch,
-    env_velocities,
+    cell_range,
+    history_velocities,
+    index_history,
+    obstacle_arrays,
+    obstacle_buffer,
     orca_batch,
     scratch_sizes,
     successor_meets,
@@ -31,8 +35,6 @@ from heronav.crowd.kernel import (
 from heronav.crowd.obstacles import ObstacleSet
 from heronav.crowd.params import OrcaParams
 
-OBS_HEADER = 5
-"""Length of the header of :attr:`PackedObstacles.call_buffer`."""
 PLAN_HEADER = 5
 """Length of the header of a :class:`_CallPlan`'s buffer."""
 
@@ -66,18 +68,14 @@ class PackedObstacles:
 
     @property
     def kernel_args(self) -> tuple:
+        """The kernels' ``obs``: ``(obs_f, obs_i, grid_f, grid_i, cell_ptr, cell_items)``."""
         return (self.obs_f, self.obs_i, self.grid_f, self.grid_i, self.cell_ptr, self.cell_items)
 
     @cached_property
     def call_buffer(self) -> np.ndarray:
-        """The arrays in one int64 buffer for :func:`_velocities_core`: ``(V, L, P, I,
-        max_cand)``, the float64 bits of ``(range_m, obs_f, grid_f)``, then ``obs_i, grid_i,
-        cell_ptr, cell_items``, each array flattened."""
-        head = [self.obs_f.shape[0], self.grid_f.shape[0], self.cell_ptr.size]
-        head += [self.cell_items.size, self.max_cand]
-        floats = np.concatenate([[self.range_m], self.obs_f.ravel(), self.grid_f.ravel()])
-        ints = [self.obs_i.ravel(), self.grid_i.ravel(), self.cell_ptr, self.cell_items]
-        return np.concatenate([np.array(head, dtype=np.int64), floats.view(np.int64), *ints])
+        """The arrays, ``range_m`` and ``max_cand`` in one int64 buffer for
+        :func:`_velocities_core` (:func:`heronav.crowd.kernel.obstacle_buffer`)."""
+        return obstacle_buffer(self.range_m, self.max_cand, self.kernel_args)
 
 
 def pack_obstacles(sets: Sequence[ObstacleSet], range_m: float) -> PackedObstacles:
@@ -325,10 +323,7 @@ class _CallPlan:
         self.all_true = np.ones(lead, dtype=np.bool_)
         self.no_alpha = np.zeros((1,) * (len(lead) + 1))
         self.zero_layout = np.zeros(n_env, dtype=np.int64)
-        m = max(n_agents - 1, 0)
-        t = np.arange(m)
-        others = t[None, :] + (t[None, :] >= np.arange(n_agents)[:, None])
-        self._nb_order = np.broadcast_to(others, (n_env, n_agents, m)).ravel()
+        self._nb_order = index_history(n_env, n_agents).ravel()
         self.resize(0, 0)
 
     def resize(self, nf: int, ni: int) -> None:
@@ -373,46 +368,6 @@ def _call_params(params) -> np.ndarray:
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _index_order(e, nb_order):
-    """``nb_order[e, i]``: the agents other than i, by index."""
-    n = nb_order.shape[1]
-    for i in range(n):
-        t = 0
-        for j in range(n):
-            if j != i:
-                nb_order[e, i, t] = j
-                t += 1
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _ties_by_index(e, dist, flags, nb_order, nd_sq, max_neighbors):
-    """Whether, for every active agent i of env ``e``, the equidistant agents among its
-    selected neighbours, and those tied with them, stand in ``nb_order[e, i]`` by index.
-
-    ``nb_order[e, i]`` is sorted by ``dist[i]`` (:func:`heronav.crowd.kernel.
-    _ordered_neighbours`), and its first ``max_neighbors`` within ``nd_sq`` are i's
-    neighbours; with ties by index they are those of a fresh selection
-    (:func:`heronav.crowd.kernel._selected_neighbours`, the first of equals first)."""
-    if max_neighbors == 0:
-        return True
-    for i in range(dist.shape[0]):
-        if not flags[e, i, 0]:
-            continue
-        for t in range(1, nb_order.shape[2]):
-            a = nb_order[e, i, t - 1]
-            d = dist[i, a]
-            if not d < nd_sq:
-                break
-            b = nb_order[e, i, t]
-            if dist[i, b] == d:
-                if b < a:
-                    return False
-            elif t >= max_neighbors:  # the runs from t on are not selected
-                break
-    return True
-
-
-@njit(cache=True, inline="always", error_model="numpy")
 def _velocities_core(
     pos,
     vel,
@@ -442,10 +397,12 @@ def _velocities_core(
 
     Neighbour selection uses the history in ``nb_order`` (the insertion sort of
     :func:`heronav.crowd.kernel._ordered_neighbours`, nearly free when agents moved little
-    since the last call); where that leaves equidistant neighbours out of index order
-    (:func:`_ties_by_index`), the env is computed again from index order. The result is
-    therefore exactly that of a fresh selection (:func:`heronav.crowd.kernel.orca_batch`),
-    whatever the history holds.
+    since the last call) with exact ties in index order (:func:`heronav.crowd.kernel.
+    history_velocities`): the result is exactly that of a fresh selection
+    (:func:`heronav.crowd.kernel.orca_batch`), whatever the history holds.
+
+    Compiled as it is for batches, inside :func:`_velocities_single` for one env
+    (:func:`_kernel`).
     """
     e = buf[0]
     n = buf[1]
@@ -478,14 +435,14 @@ def _velocities_core(
             r = radii[k, i]
             s = speeds[k, i]
             if not (
-                math.isfinite(pos[k, i, 0])
-                and math.isfinite(pos[k, i, 1])
-                and math.isfinite(vel[k, i, 0])
-                and math.isfinite(vel[k, i, 1])
-                and math.isfinite(pref[k, i, 0])
-                and math.isfinite(pref[k, i, 1])
-                and 0.0 < r < math.inf
-                and 0.0 <= s < math.inf
+                _valid(_FINITE, pos[k, i, 0])
+                and _valid(_FINITE, pos[k, i, 1])
+                and _valid(_FINITE, vel[k, i, 0])
+                and _valid(_FINITE, vel[k, i, 1])
+                and _valid(_FINITE, pref[k, i, 0])
+                and _valid(_FINITE, pref[k, i, 1])
+                and _valid(_RADIUS, r)
+                and _valid(_SPEED, s)
             ):
                 return _BAD_VALUES
             max_r = max(max_r, r)
@@ -494,19 +451,14 @@ def _velocities_core(
         for k in range(e):
             for i in range(n):
                 for j in range(n):
-                    if not 0.0 <= alpha[k, i, j] <= 1.0:
+                    if not _valid(_SHARE, alpha[k, i, j]):
                         return _BAD_VALUES
-    # -- obstacles: the cell lists for the range of these agents (as _range_key)
-    v = obs_buf[0]
-    n_lay = obs_buf[1]
-    n_ptr = obs_buf[2]
-    n_items = obs_buf[3]
-    max_cand = obs_buf[4]
-    o = OBS_HEADER
-    obs_floats = obs_buf[o : o + 1 + 5 * v + 3 * n_lay].view(np.float64)
-    range_m = np.ceil((params_f[2] * max_s + max_r) * 2.0) / 2.0
-    if range_m != obs_floats[0]:
-        return range_m
+    # -- obstacles: the cell lists for the range of these agents (obstacle_range)
+    range_m, max_cand, obs = obstacle_arrays(obs_buf)
+    need_range = cell_range(params_f[2], max_s, max_r)
+    if need_range != range_m:
+        return need_range
+    n_lay = obs[2].shape[0]
     for k in range(e):
         if env_layout[k] < 0 or env_layout[k] >= n_lay:
             return _BAD_LAYOUT
@@ -514,15 +466,6 @@ def _velocities_core(
     need_f, need_i = scratch_sizes(max_cand, max_neighbors, n)
     if need_f > nf or need_i > ni:
         return _SMALL_WORK
-    obs_f = obs_floats[1 : 1 + 5 * v].reshape((v, 5))
-    grid_f = obs_floats[1 + 5 * v :].reshape((n_lay, 3))
-    o += 1 + 5 * v + 3 * n_lay
-    obs_i = obs_buf[o : o + OBS_I_COLS * v].reshape((v, OBS_I_COLS))
-    o += OBS_I_COLS * v
-    grid_i = obs_buf[o : o + 3 * n_lay].reshape((n_lay, 3))
-    o += 3 * n_lay
-    cell_ptr = obs_buf[o : o + n_ptr]
-    cell_items = obs_buf[o + n_ptr : o + n_ptr + n_items]
     # -- agents
     o = PLAN_HEADER
     nb_order = buf[o : o + e * n * m].reshape((e, n, m))
@@ -542,36 +485,10 @@ def _velocities_core(
             flags[k, i, 0] = active[k, i]
             flags[k, i, 1] = visible[k, i]
     scratch = _scratch(max_cand, max_neighbors, n, work_f, work_i)
-    dist = scratch[7]
-    nd_sq = params_f[0] * params_f[0]
-    for k in range(e):
-        for attempt in range(2):
-            env_velocities(
-                k,
-                pos,
-                vel,
-                pref,
-                agent_f,
-                flags,
-                alpha,
-                use_alpha,
-                env_layout[k],
-                obs_f,
-                obs_i,
-                grid_f,
-                grid_i,
-                cell_ptr,
-                cell_items,
-                params_f,
-                max_neighbors,
-                nb_order,
-                True,
-                scratch,
-                out,
-            )
-            if attempt == 1 or _ties_by_index(k, dist, flags, nb_order, nd_sq, max_neighbors):
-                break
-            _index_order(k, nb_order)
+    history_velocities(
+        pos, vel, pref, agent_f, flags, alpha, use_alpha, env_layout, obs, params_f,
+        max_neighbors, nb_order, scratch, out,
+    )  # fmt: skip
     return _DONE
 
 
@@ -584,18 +501,6 @@ def _velocities_single(
     return _velocities_core(
         pos[None], vel[None], pref[None], radii[None], speeds[None], alpha[None], active[None],
         visible[None], use_alpha, env_layout, params_f, obs_buf, buf, out[None],
-    )  # fmt: skip
-
-
-def _velocities_batch(
-    pos, vel, pref, radii, speeds, alpha, active, visible, use_alpha, env_layout, params_f,
-    obs_buf, buf, out,
-):  # fmt: skip
-    """:func:`_velocities_core` for a batch: ``(E, N, ...)`` agent arrays (compiled by
-    :func:`_kernel`)."""
-    return _velocities_core(
-        pos, vel, pref, radii, speeds, alpha, active, visible, use_alpha, env_layout, params_f,
-        obs_buf, buf, out,
     )  # fmt: skip
 
 
@@ -614,11 +519,12 @@ _kernels: dict[bool, object] = {}
 
 
 def _kernel(single: bool):
-    """The compiled entry for one env or for a batch, compiled for :func:`_signature` alone on
-    first use: arguments of other types raise TypeError instead of compiling anew."""
+    """The compiled entry for one env (:func:`_velocities_single`) or for a batch
+    (:func:`_velocities_core`), compiled for :func:`_signature` alone on first use: arguments
+    of other types raise TypeError instead of compiling anew."""
     kernel = _kernels.get(single)
     if kernel is None:
-        py_func = _velocities_single if single else _velocities_batch
+        py_func = _velocities_single if single else _velocities_core.py_func
         kernel = njit([_signature(single)], cache=True, error_model="numpy")(py_func)
         _kernels[single] = kernel
     return kernel
@@ -626,7 +532,7 @@ def _kernel(single: bool):
 
 def _velocities(ag: Agents, obstacles, params: OrcaParams) -> np.ndarray:
     batch_obs = _resolve_obstacles(obstacles, ag.n_env)
-    packed = batch_obs.packed(_range_key(params, ag.agent_f[..., 1], ag.agent_f[..., 0]))
+    packed = batch_obs.packed(obstacle_range(params, ag.agent_f[..., 1], ag.agent_f[..., 0]))
     out = np.empty_like(ag.pos)
     orca_batch(
         ag.pos,
@@ -637,7 +543,7 @@ def _velocities(ag: Agents, obstacles, params: OrcaParams) -> np.ndarray:
         ag.alpha,
         ag.use_alpha,
         _env_layout(batch_obs, ag.n_env),
-        *packed.kernel_args,
+        packed.kernel_args,
         params_array(params),
         int(params.max_neighbors),
         packed.max_cand,
@@ -675,11 +581,22 @@ def _env_layout(batch_obs: ObstacleBatch, n_env: int) -> np.ndarray:
     return env_layout
 
 
-def _range_key(params: OrcaParams, max_speeds, radii) -> float:
-    """Cell lists cover the largest obstacle range of a call, rounded up to limit rebuilds."""
-    reach = params.time_horizon_obst * float(np.max(max_speeds, initial=0.0))
-    reach += float(np.max(radii, initial=0.0))
-    return math.ceil(reach * 2.0) / 2.0
+def obstacle_range(params: OrcaParams, max_speeds, radii) -> float:
+    """The obstacle range (m) of the cell lists that agents of these speeds and radii need.
+
+    An agent looks for obstacle edges within ``time_horizon_obst * max_speed + radius``; the
+    cell lists of an :class:`ObstacleBatch` (:meth:`ObstacleBatch.packed`) are built for the
+    largest of a crowd, rounded up to a multiple of 0.5 m so that few ranges are built
+    (:func:`heronav.crowd.kernel.cell_range`, which :func:`orca_velocities`' compiled call
+    uses too).
+
+    Args:
+        params: the crowd's ORCA parameters (``time_horizon_obst`` is read).
+        max_speeds, radii: array-likes of the agents' maximum speeds and radii, any shape
+            (empty ones count as 0).
+    """
+    max_speed = float(np.max(max_speeds, initial=0.0))
+    return float(cell_range(params.time_horizon_obst, max_speed, float(np.max(radii, initial=0.0))))
 
 
 def params_array(params: OrcaParams, contact_slack_m: float = 1e-3) -> np.ndarray:
@@ -757,7 +674,7 @@ def prepare_agents(
                 f"pref_speeds: expected shape {rad.shape} (one per agent of positions "
                 f"{pos.shape}), got {pspeed.shape}"
             )
-        _require("pref_speeds", pspeed, np.isfinite(pspeed) & (pspeed >= 0), "finite speeds >= 0")
+        _require("pref_speeds", pspeed, _SPEED)
     lead = (n_env, n_agents)
 
     def batch(arr, tail=()):
@@ -808,25 +725,59 @@ def _agent_shapes(
     return single, int(n_env), int(n_agents)
 
 
+_FINITE = 0
+_RADIUS = 1
+_SPEED = 2
+_SHARE = 3
+_EXPECTED = ("finite values", "finite radii > 0", "finite speeds >= 0", "values in [0, 1]")
+"""What the arguments of each kind of :func:`_valid` must hold, for the error messages."""
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _valid(kind, x):
+    """Whether ORCA takes ``x`` as a value of this kind: ``_FINITE`` (positions and
+    velocities), ``_RADIUS`` (finite, > 0), ``_SPEED`` (finite, >= 0) or ``_SHARE`` (a
+    responsibility, in [0, 1]); the rules of :func:`_velocities_core` and
+    :func:`_check_values` alike."""
+    if kind == _RADIUS:
+        return 0.0 < x < math.inf
+    if kind == _SPEED:
+        return 0.0 <= x < math.inf
+    if kind == _SHARE:
+        return 0.0 <= x <= 1.0
+    return math.isfinite(x)
+
+
+@njit(cache=True, error_model="numpy")
+def _valid_values(kind, values):
+    """:func:`_valid` of every value of a flat array."""
+    ok = np.empty(values.size, dtype=np.bool_)
+    for t in range(values.size):
+        ok[t] = _valid(kind, values[t])
+    return ok
+
+
 def _check_values(pos, vel, pref, radii, max_speeds, alpha) -> None:
     """Raise ValueError naming the first argument holding a value ORCA cannot take."""
-    _require("positions", pos, np.isfinite(pos), "finite values")
-    _require("velocities", vel, np.isfinite(vel), "finite values")
-    _require("pref_velocities", pref, np.isfinite(pref), "finite values")
-    _require("radii", radii, np.isfinite(radii) & (radii > 0), "finite radii > 0")
-    _require(
-        "max_speeds", max_speeds, np.isfinite(max_speeds) & (max_speeds >= 0), "finite speeds >= 0"
-    )
+    _require("positions", pos, _FINITE)
+    _require("velocities", vel, _FINITE)
+    _require("pref_velocities", pref, _FINITE)
+    _require("radii", radii, _RADIUS)
+    _require("max_speeds", max_speeds, _SPEED)
     if alpha is not None:
-        _require("responsibility", alpha, (alpha >= 0) & (alpha <= 1), "values in [0, 1]")
+        _require("responsibility", alpha, _SHARE)
 
 
-def _require(name: str, arr: np.ndarray, ok: np.ndarray, expected: str) -> None:
+def _require(name: str, arr: np.ndarray, kind: int) -> None:
+    """Raise ValueError naming ``name`` where ``arr`` holds a value not :func:`_valid` of
+    this kind: the first such value, its index and how many there are."""
+    arr = np.asarray(arr, dtype=np.float64)
+    ok = _valid_values(kind, np.ascontiguousarray(arr).ravel()).reshape(arr.shape)
     if not np.all(ok):
         bad = np.argwhere(~ok)
         where = tuple(int(i) for i in bad[0])
         raise ValueError(
-            f"{name}: expected {expected}, found {float(arr[where])!r} at index {where} "
+            f"{name}: expected {_EXPECTED[kind]}, found {float(arr[where])!r} at index {where} "
             f"({len(bad)} of {arr.size} values)"
         )
 
@@ -867,7 +818,7 @@ def step(
     v_new = _velocities(ag, obstacles, params)
     if contact_guard:
         batch_obs = _resolve_obstacles(obstacles, ag.n_env)
-        packed = batch_obs.packed(_range_key(params, ag.agent_f[..., 1], ag.agent_f[..., 0]))
+        packed = batch_obs.packed(obstacle_range(params, ag.agent_f[..., 1], ag.agent_f[..., 0]))
         guard_contacts(
             ag.pos,
             v_new,
@@ -875,7 +826,7 @@ def step(
             ag.flags,
             params_array(params, contact_slack_m),
             _env_layout(batch_obs, ag.n_env),
-            *packed.kernel_args,
+            packed.kernel_args,
             6,
         )
     new_pos = ag.pos + v_new * params.time_step

@@ -24,7 +24,7 @@ from heronav.crowd import (
     personalities,
 )
 from heronav.crowd.obstacles import CellLists
-from heronav.crowd.orca import _range_key
+from heronav.crowd.orca import obstacle_range
 from heronav.layouts import Layout, load_layout, splits
 from heronav.sim.collision import pack_segments
 from heronav.sim.config import EnvConfig
@@ -204,7 +204,7 @@ class Simulator:
         self._pool_batch: ObstacleBatch | None = None
         self.orca_params = OrcaParams(time_step=cfg.dt_s)
         crowd = cfg.crowd
-        self._obstacle_range = _range_key(
+        self._obstacle_range = obstacle_range(
             self.orca_params, [crowd.v_pref], [crowd.radius_m + crowd.orca_safety_m]
         )
         self.segments, self.segment_offsets = pack_segments(self._segs)
