@@ -105,6 +105,30 @@ def use_skimage_search() -> Iterator[None]:
         _USE_SKIMAGE = old
 
 
+@njit(cache=True, inline="always")
+def _bin_unlink(heads, nxt, prv, v, b):
+    """Take cell ``v`` out of bin ``b`` of the bucket queue (doubly linked lists per bin)."""
+    p = prv[v]
+    q = nxt[v]
+    if p == -1:
+        heads[b] = q
+    else:
+        nxt[p] = q
+    if q != -1:
+        prv[q] = p
+
+
+@njit(cache=True, inline="always")
+def _bin_push(heads, nxt, prv, v, b):
+    """Put cell ``v`` at the head of bin ``b`` of the bucket queue."""
+    h = heads[b]
+    nxt[v] = h
+    prv[v] = -1
+    if h != -1:
+        prv[h] = v
+    heads[b] = v
+
+
 @njit(cache=True)
 def _dijkstra(
     blocked,
@@ -209,14 +233,7 @@ def _dijkstra(
                 slot = sl
                 cumcost = v
             c = nxt[c]
-        p = prv[index]
-        q = nxt[index]
-        if p == -1:
-            heads[b] = q
-        else:
-            nxt[p] = q
-        if q != -1:
-            prv[q] = p
+        _bin_unlink(heads, nxt, prv, index, b)
         last = count - 1
         xref[refs[last]] = slot
         xref[index] = -1
@@ -245,33 +262,15 @@ def _dijkstra(
                     b_old = int(old * _BIN_SCALE) & mask
                     b_new = int(new_cum * _BIN_SCALE) & mask
                     if b_old != b_new:  # move to the new cost's bin
-                        p = prv[nb]
-                        q = nxt[nb]
-                        if p == -1:
-                            heads[b_old] = q
-                        else:
-                            nxt[p] = q
-                        if q != -1:
-                            prv[q] = p
-                        h = heads[b_new]
-                        nxt[nb] = h
-                        prv[nb] = -1
-                        if h != -1:
-                            prv[h] = nb
-                        heads[b_new] = nb
+                        _bin_unlink(heads, nxt, prv, nb, b_old)
+                        _bin_push(heads, nxt, prv, nb, b_new)
                     back[nb] = k
             else:
                 leaf[count] = new_cum
                 refs[count] = nb
                 xref[nb] = count
                 count += 1
-                b_new = int(new_cum * _BIN_SCALE) & mask
-                h = heads[b_new]
-                nxt[nb] = h
-                prv[nb] = -1
-                if h != -1:
-                    prv[h] = nb
-                heads[b_new] = nb
+                _bin_push(heads, nxt, prv, nb, int(new_cum * _BIN_SCALE) & mask)
                 back[nb] = k
                 touched[n_touched] = nb
                 n_touched += 1
@@ -638,20 +637,8 @@ def _within(closed, off, length, labels, start_r, start_c, label, cells, scale, 
                 if b_old == b_new:
                     cum[v] = nc
                     continue
-                p = prv[v]
-                q = nxt[v]
-                if p == -1:
-                    heads[b_old] = q
-                else:
-                    nxt[p] = q
-                if q != -1:
-                    prv[q] = p
-            h = heads[b_new]
-            nxt[v] = h
-            prv[v] = -1
-            if h != -1:
-                prv[h] = v
-            heads[b_new] = v
+                _bin_unlink(heads, nxt, prv, v, b_old)
+            _bin_push(heads, nxt, prv, v, b_new)
             cum[v] = nc
     index = np.empty(cells.shape[0], dtype=np.int64)
     dist = np.empty(cells.shape[0])
