@@ -119,6 +119,17 @@ def _bin_unlink(heads, nxt, prv, v, b):
 
 
 @njit(cache=True, inline="always")
+def _next_bin(heads, cur, mask):
+    """The first non-empty bin from ``cur`` on (costs are popped in non-decreasing order):
+    ``(cur, cur & mask)``."""
+    b = cur & mask
+    while heads[b] == -1:
+        cur += 1
+        b = cur & mask
+    return cur, b
+
+
+@njit(cache=True, inline="always")
 def _bin_push(heads, nxt, prv, v, b):
     """Put cell ``v`` at the head of bin ``b`` of the bucket queue."""
     h = heads[b]
@@ -217,10 +228,7 @@ def _dijkstra(
     n_touched = 1
     cur = 0  # bin of the last popped cost (costs are popped in non-decreasing order)
     while count > 0:
-        b = cur & mask
-        while heads[b] == -1:
-            cur += 1
-            b = cur & mask
+        cur, b = _next_bin(heads, cur, mask)
         index = heads[b]
         slot = xref[index]
         cumcost = leaf[slot]
@@ -605,15 +613,9 @@ def _within(closed, off, length, labels, start_r, start_c, label, cells, scale, 
     cur = 0
     # prv[c] == -2 marks a cell taken from the queue (settled, or beyond max_m)
     while count > 0:
-        b = cur & mask
-        while heads[b] == -1:
-            cur += 1
-            b = cur & mask
+        cur, b = _next_bin(heads, cur, mask)
         u = heads[b]
-        q = nxt[u]
-        heads[b] = q
-        if q != -1:
-            prv[q] = -1
+        _bin_unlink(heads, nxt, prv, u, b)  # the head: its prv is -1
         prv[u] = -2
         count -= 1
         cu = cum[u]
