@@ -134,7 +134,6 @@ class HeroPolicy:
         self.h_in = torch.zeros(0, model.value.hidden_size)
         self._goal_fields: dict[int, tuple[tuple[str, bytes], np.ndarray]] = {}
         self._par = kernel_params(env_cfg)
-        self._radii_e: tuple[int, int] = (-1, -1)
         self.last_q: np.ndarray | None = None
         self.last_obstacle_hit: np.ndarray | None = None
 
@@ -276,22 +275,16 @@ class HeroPolicy:
         fut = o.futures.numpy()
         q0 = np.ascontiguousarray(fut[:, :, 0], dtype=np.float64)
         q1 = np.ascontiguousarray(fut[:, :, 1], dtype=np.float64)
-        n = q0.shape[1]
-        if self._radii_e != (e, n):
-            c = self.env_cfg
-            self._robot_r = np.full(e, c.robot.radius_m)
-            self._ped_r = np.full((e, n), c.crowd.radius_m)
-            self._radii_e = (e, n)
         out = ActionResults.empty(e, a)
         inp = StepInputs(
             state.robot_pos,
             state.robot_theta,
             state.robot_goal,
             state.t,
-            self._robot_r,
+            np.full(e, self.env_cfg.robot.radius_m),
             q0,
             q1,
-            self._ped_r,
+            np.full(q0.shape[:2], self.env_cfg.crowd.radius_m),
             o.current.mask.numpy(),
             sim.segments,
             sim.segment_offsets,
