@@ -183,5 +183,30 @@ def test_window_maps_mixes_layouts_and_rejects_a_window_off_the_grid():
         venv.observer.window_maps(st, 6.43, 64)
 
 
+def test_window_maps_of_layouts_added_one_by_one_stay_correct():
+    """Block grids appended to a shared, growing buffer: every layout's maps stay those of
+    ``local_map`` after later layouts were added (the buffer grown or filled in place)."""
+    from heronav.envs import HeroNavVectorEnv as Venv
+    from heronav.layouts import layout_names, local_map
+
+    names = tuple(layout_names("procthor")[:3]) + (
+        "r2v/09a30b61b563f93faf6a6466ffab",
+        "procthor/house_100",
+    )
+    venv = Venv(1, EnvConfig().replace(scenario={"n_humans": 0, "layouts": names}))
+    venv.reset(seed=0)
+    st = venv.state
+    rng = np.random.default_rng(2)
+    seen = []
+    for li in range(len(names)):
+        seen.append(li)
+        for lj in seen:
+            st.layout[0] = lj
+            lay = venv.sim.layout(lj)
+            st.robot_pos[0] = rng.uniform(0.0, 8.0, 2)
+            got = venv.observer.window_maps(st, 6.4, 64)[0]
+            assert np.array_equal(got, local_map(lay, st.robot_pos[0], size_m=6.4, out_cells=64))
+
+
 if __name__ == "__main__" and "--record" in sys.argv:
     _record()

@@ -101,8 +101,22 @@ class WindowMaps:
 
     def __init__(self, sim: Simulator) -> None:
         self.sim = sim
-        self._blocks: dict[int, tuple[np.ndarray, dict[int, tuple]]] = {}
+        # per block side k: (buffer, words in use, layout index -> its row's first six values);
+        # the buffer grows by doubling, so that adding a layout copies amortised O(1) words
+        self._blocks: dict[int, tuple[np.ndarray, int, dict[int, tuple]]] = {}
         self._rows: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+
+    def _add(self, k: int, li: int, lay: Layout) -> None:
+        """Append layout ``li``'s block grid for block side ``k`` to that side's buffer."""
+        buf, used, table = self._blocks.get(k, (np.zeros(0, np.uint16), 0, {}))
+        b = block_bits(layout_bits(lay), k, 1 << WALL).reshape(-1)
+        if used + b.size > buf.size:
+            grown = np.zeros(max(2 * buf.size, used + b.size), np.uint16)
+            grown[:used] = buf[:used]
+            buf = grown
+        buf[used : used + b.size] = b
+        table[li] = (used, *lay.semantic.shape, *lay.origin_m, lay.resolution_m)
+        self._blocks[k] = (buf, used + b.size, table)
 
     def grids(
         self, env_layout: np.ndarray, window_m: float, cells: int
@@ -125,12 +139,9 @@ class WindowMaps:
                     f"{lay.resolution_m} m grid of {lay.name}"
                 )
             k = n // cells
-            blocks, table = self._blocks.setdefault(k, (np.zeros(0, np.uint16), {}))
-            if li not in table:
-                b = block_bits(layout_bits(lay), k, 1 << WALL)
-                table[li] = (blocks.size, *lay.semantic.shape, *lay.origin_m, lay.resolution_m)
-                self._blocks[k] = (np.concatenate([blocks, b.reshape(-1)]), table)
-            rows[li] = (*table[li], n, k)
+            if li not in self._blocks.get(k, (None, 0, {}))[2]:
+                self._add(k, li, lay)
+            rows[li] = (*self._blocks[k][2][li], n, k)
             ks.add(k)
         if len(ks) > 1:
             raise ValueError(f"layouts of one batch pool the window by different factors {ks}")
