@@ -25,8 +25,8 @@ Below each row: milliseconds of thread CPU time per episode reset (median over t
 setting that cannot be reset (``procthor/house_100`` has no room for 20 pedestrians with the
 spawn separation) prints the reason instead of a row. ``--compare-skimage`` runs every
 ``crowd+env`` cell twice, first with the routing search of scikit-image's ``MCP_Geometric``
-(``heronav.layouts.routing.use_skimage_search``: the search before the compiled replica; same
-routes) and then the compiled search, and prints the ratios.
+(``heronav.layouts.routing_reference.use_skimage_search``: the reference search the compiled
+one replicates; same routes) and then the compiled search, and prints the ratios.
 
 Reference: CrowdNav's env (``crowd_sim.py``, Python-RVO2 humans) manages about 2,100 steps/s at
 10 humans on one core (``notes/orca.md``, section 7.2); it cannot be run here, so the figure is a
@@ -49,7 +49,7 @@ import gymnasium as gym
 import numpy as np
 
 from heronav.envs import ENV_IDS, HeroNavEnv, HeroNavVectorEnv, resolve_config
-from heronav.layouts.routing import use_skimage_search
+from heronav.layouts.routing_reference import use_skimage_search
 from heronav.sim import EnvConfig, crowd_preset
 
 CROWDNAV_10 = 2100.0
@@ -254,7 +254,7 @@ def main() -> None:
     ap.add_argument(
         "--compare-skimage",
         action="store_true",
-        help="crowd+env: also run with scikit-image's MCP search (before) and print ratios",
+        help="crowd+env: also run with scikit-image's MCP search (the reference) and print ratios",
     )
     args = ap.parse_args()
     print(f"env steps/s (thread CPU time, median of {args.reps}); in brackets: resets excluded")

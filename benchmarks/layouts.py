@@ -2,8 +2,8 @@
 
 Run: ``python benchmarks/layouts.py [--all]`` (default: every ProcTHOR house and 30 R2V plans).
 Reference in the same run: a plain numpy one-hot + reshape-max local map (the obvious way), and
-path queries with scikit-image's ``MCP_Geometric`` (``use_skimage_search``; the search before the
-compiled replica, same paths).
+path queries with scikit-image's ``MCP_Geometric`` (``routing_reference.use_skimage_search``: the
+reference search the compiled one replicates, same paths).
 
 The cache rows (``heronav.layouts.cache``, in a temporary folder) time, per layout, building it
 from its source files with the derived data its resets read (``cache.prepare``) and writing the
@@ -31,7 +31,7 @@ from heronav.layouts import (
 )
 from heronav.layouts.procthor import load_procthor
 from heronav.layouts.r2v import load_r2v
-from heronav.layouts.routing import use_skimage_search
+from heronav.layouts.routing_reference import use_skimage_search
 
 
 def _naive_local_map(lay, pose, _padded={}):  # noqa: B006 (a deliberate cache)

@@ -1,9 +1,9 @@
-"""The compiled grid search gives exactly what scikit-image's ``MCP_Geometric`` gave (issue #4).
+"""The compiled grid search gives exactly what scikit-image's ``MCP_Geometric`` gives.
 
-``heronav.layouts.routing`` replaced a fresh ``MCP_Geometric`` per query by a compiled replica
-on a reused workspace; routes feed every pedestrian, so any difference would change episodes.
-Each layout is queried with random free start/goal pairs and with arbitrary points (snapping,
-unreachable goals) and compared with the reference search (``use_skimage_search``).
+``heronav.layouts.routing`` runs a compiled replica of ``MCP_Geometric`` on a reused workspace;
+routes feed every pedestrian, so any difference would change episodes. Each layout is queried
+with random free start/goal pairs and with arbitrary points (snapping, unreachable goals) and
+compared with the reference search (``heronav.layouts.routing_reference``).
 """
 
 from __future__ import annotations
@@ -19,6 +19,8 @@ from heronav.layouts import (
     routing,
     sample_free_points,
 )
+from heronav.layouts import _search as search
+from heronav.layouts import routing_reference as reference
 
 LAYOUTS = [
     "procthor/houses_20/house_3",
@@ -52,7 +54,7 @@ def test_paths_equal_skimage_mcp(name):
         n_path = 0
         for s, g in _pairs(lay, rng, 120, 40, radius_m):
             try:
-                with routing.use_skimage_search():
+                with reference.use_skimage_search():
                     ref = _path_or_error(lay, s, g, radius_m)
             except UnreachableError:  # start or goal too far from free space
                 with pytest.raises(UnreachableError, match="free space"):
@@ -76,13 +78,14 @@ def test_path_cells_equal_mcp_traceback(name):
     for s_xy, g_xy in pts.reshape(-1, 2, 2):
         s, g = routing.snap_to_free(lay, s_xy), routing.snap_to_free(lay, g_xy)
         if lab[s[0], s[1]] != lab[g[0], g[1]]:
-            with pytest.raises(UnreachableError):
-                routing._path_cells(lay, s, g, routing.BODY_RADIUS_M)
+            for backend in (None, reference.MCPSearch()):
+                with pytest.raises(UnreachableError, match="is not reachable from"):
+                    routing.path_cells(lay, s, g, routing.BODY_RADIUS_M, search=backend)
             continue
-        mcp = routing._mcp(lay, routing.BODY_RADIUS_M)
+        mcp = reference.mcp(lay, routing.BODY_RADIUS_M)
         mcp.find_costs([tuple(s)], [tuple(g)])
         ref = np.asarray(mcp.traceback(tuple(g)), dtype=np.float64)
-        np.testing.assert_array_equal(routing._path_cells(lay, s, g, routing.BODY_RADIUS_M), ref)
+        np.testing.assert_array_equal(routing.path_cells(lay, s, g, routing.BODY_RADIUS_M), ref)
 
 
 @pytest.mark.parametrize("name", LAYOUTS)
@@ -90,7 +93,7 @@ def test_distance_fields_equal_skimage_mcp(name):
     lay = load_layout(name)
     rng = np.random.default_rng(6)
     for p in sample_free_points(lay, rng, 6, routing.BODY_RADIUS_M):
-        with routing.use_skimage_search():
+        with reference.use_skimage_search():
             ref = geodesic_distance_field(lay, p)
         np.testing.assert_array_equal(geodesic_distance_field(lay, p), ref)
 
@@ -104,7 +107,7 @@ def test_workspace_is_clean_between_layouts_of_different_sizes():
     geodesic_distance_field(big, b[0])
     geodesic_path(big, b[0], b[1])
     np.testing.assert_array_equal(geodesic_path(small, a[0], a[1]), first)
-    ws = routing._WORK
+    ws = search.WORK
     assert np.isinf(ws.cum).all() and (ws.back == -2).all() and (ws.xref == -1).all()
     assert np.isinf(ws.leaf).all() and (ws.heads == -1).all()
 
@@ -118,14 +121,14 @@ def test_distance_field_cutoff_keeps_the_near_values(name):
         for max_m in (0.0, 2.0, 8.0):
             cut = geodesic_distance_field(lay, p, max_m=max_m)
             np.testing.assert_array_equal(cut, np.where(full <= max_m, full, np.inf))
-            with routing.use_skimage_search():
+            with reference.use_skimage_search():
                 np.testing.assert_array_equal(geodesic_distance_field(lay, p, max_m=max_m), cut)
     with pytest.raises(ValueError, match="max_m"):
         geodesic_distance_field(lay, p, max_m=-1.0)
 
 
 def _snap_numpy(lay, xy, radius_m):
-    """``snap_to_free`` as it was written with numpy before the compiled ``_snap``."""
+    """``snap_to_free`` written with numpy (what the compiled ``_routes.snap`` replicates)."""
     from heronav.geometry import world_to_cell
 
     free = routing.traversable(lay, radius_m)
@@ -175,7 +178,7 @@ def _batch_equals_reference(lay, starts, goals) -> list[np.ndarray | None]:
     refs: list[np.ndarray | None] = []
     for s, g, out in zip(starts, goals, batch, strict=True):
         try:
-            ref = routing._geodesic_path_reference(lay, s, g)
+            ref = reference.geodesic_path_steps(lay, s, g)
         except UnreachableError as e:
             assert isinstance(out, UnreachableError) and str(out) == str(e)
             refs.append(None)
@@ -195,22 +198,20 @@ def test_batched_paths_equal_single_queries(name):
 
 @pytest.mark.parametrize("name", [LAYOUTS[0], LAYOUTS[1], LAYOUTS[4]])
 def test_routes_across_a_free_box_skip_the_search_and_equal_it(name):
-    """Start and goal a short way apart: many span a box of free cells, where ``_paths`` writes
-    ``[start, goal]`` without searching; every route still equals the searched one."""
+    """Start and goal a short way apart: many span a box of free cells, where ``_routes.paths``
+    writes ``[start, goal]`` without searching; every route still equals the searched one."""
     lay = load_layout(name)
     rng = np.random.default_rng(11)
     radius_m = routing.BODY_RADIUS_M
     starts = sample_free_points(lay, rng, 300, radius_m)
     goals = starts + rng.uniform(-1.5, 1.5, starts.shape)
-    grid = routing._grid(lay, radius_m)
+    blocked = ~routing.traversable(lay, radius_m)
     n_box = 0
     for s, g, ref in zip(starts, goals, _batch_equals_reference(lay, starts, goals), strict=True):
         if ref is None:
             continue
         a, b = routing.snap_to_free(lay, s), routing.snap_to_free(lay, g)
-        box = grid.blocked[
-            min(a[0], b[0]) : max(a[0], b[0]) + 1, min(a[1], b[1]) : max(a[1], b[1]) + 1
-        ]
+        box = blocked[min(a[0], b[0]) : max(a[0], b[0]) + 1, min(a[1], b[1]) : max(a[1], b[1]) + 1]
         if not box.any():
             n_box += 1
             assert len(ref) == 2
@@ -272,12 +273,12 @@ def test_distances_within_equal_the_cut_field(name):
             idx, dist = routing.distances_within(lay, p, cells, 0.3, lo, hi)
             np.testing.assert_array_equal(idx, want)
             np.testing.assert_array_equal(dist, field[want])
-            with routing.use_skimage_search():
+            with reference.use_skimage_search():
                 ref_idx, ref_dist = routing.distances_within(lay, p, cells, 0.3, lo, hi)
             np.testing.assert_array_equal(ref_idx, want)
             np.testing.assert_array_equal(ref_dist, field[want])
-    ws = routing._WORK
+    ws = search.WORK
     assert np.isinf(ws.cum).all() and (ws.heads == -1).all() and not (ws.prv == -2).any()
-    grown = routing._Workspace()
+    grown = search.Workspace()
     grown.fit(ws.size + 1000)  # fresh arrays: none may read as a cell already taken
     assert not (grown.prv == -2).any() and np.isinf(grown.cum).all()
