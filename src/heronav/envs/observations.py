@@ -144,6 +144,11 @@ class Observer:
         else:
             self._cum[e] = None
 
+    def cumulative(self, e: int) -> CumulativeMap | None:
+        """Env ``e``'s cumulative map this episode (None in open space and without
+        ``observation.cumulative_map``): what :meth:`observe` has seen, no more."""
+        return self._cum[e]
+
     def visible(self, state: WorldState) -> np.ndarray:
         """``(E, N)`` bool: active pedestrians inside the square window around the robot."""
         half = self.cfg.observation.window_m / 2

@@ -9,10 +9,12 @@ rows growing with +y (or, heading-aligned, with the robot's left).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import cv2
 import numpy as np
 
-from heronav.layouts.categories import NUM_CATEGORIES, WALL
+from heronav.layouts.categories import FLOOR, NUM_CATEGORIES, WALL
 from heronav.layouts.layout import Layout
 
 LOCAL_SIZE_M: float = 6.4
@@ -131,6 +133,8 @@ class CumulativeMap:
     an egocentric, world-aligned window of ``out_cells`` coarse cells of ``cell_m`` each
     (default 25.6 m at 0.4 m): the ``C`` category channels (max-pooled, zero where unobserved),
     then ``explored`` and ``visited``. State is two boolean arrays; ``reset`` clears them.
+    :meth:`observed_layout` is the layout as observed (never-seen cells free), for a geodesic
+    distance on the observed map; :attr:`revision` changes exactly when the observed set does.
 
     Args:
         layout: the layout.
@@ -168,11 +172,16 @@ class CumulativeMap:
         self.pad = out_cells
         self.explored = np.zeros(self.coarse.shape, dtype=bool)
         self.visited = np.zeros(self.coarse.shape, dtype=bool)
+        self.revision = 0
+        """Incremented at every ``reset`` and whenever ``observe`` explores a new cell, so that
+        ``(map, revision)`` names one observed set (what a cache of derived data keys by)."""
+        self._observed: tuple[int, Layout] | None = None
 
     def reset(self) -> None:
         """Forget everything (start of an episode)."""
         self.explored[:] = False
         self.visited[:] = False
+        self.revision += 1
 
     def _cell(self, xy: np.ndarray) -> np.ndarray:
         rc = np.floor((np.asarray(xy, dtype=np.float64) - self.layout.origin_m) / self.cell_m)
@@ -185,9 +194,41 @@ class CumulativeMap:
         p = np.asarray(pose_xy, dtype=np.float64)
         lo = self._cell(p - half)
         hi = self._cell(p + half - 1e-9)
-        self.explored[lo[0] : hi[0] + 1, lo[1] : hi[1] + 1] = True
+        seen = self.explored[lo[0] : hi[0] + 1, lo[1] : hi[1] + 1]
+        if not seen.all():
+            seen[:] = True
+            self.revision += 1
         r, c = self._cell(p)
         self.visited[r, c] = True
+
+    def observed_layout(self) -> Layout:
+        """The layout as observed so far: the grid's cells inside explored coarse cells as they
+        are, every other cell free floor (``FLOOR``), on the layout's grid and frame.
+
+        A grid only, for routing (:func:`heronav.layouts.goal_distance_field`): no obstacle
+        polygons. An explored coarse cell shows its whole ``cell_m`` square, as :meth:`view`
+        does. Built once per :attr:`revision`.
+        """
+        if self._observed is not None and self._observed[0] == self.revision:
+            return self._observed[1]
+        lay = self.layout
+        h, w = lay.shape
+        p = self.pad
+        hc, wc = -(-h // self.k), -(-w // self.k)
+        seen = self.explored[p : p + hc, p : p + wc]
+        fine = np.repeat(np.repeat(seen, self.k, axis=0), self.k, axis=1)[:h, :w]
+        semantic = np.where(fine, lay.semantic, np.uint8(FLOOR)).astype(np.uint8)
+        semantic.setflags(write=False)
+        observed = replace(
+            lay,
+            name=f"{lay.name} (observed)",
+            semantic=semantic,
+            obstacle_polygons=(),
+            obstacle_categories=np.zeros(0, dtype=lay.obstacle_categories.dtype),
+            obstacle_instances=np.zeros(0, dtype=lay.obstacle_instances.dtype),
+        )
+        self._observed = (self.revision, observed)
+        return observed
 
     def view(self, pose_xy: np.ndarray) -> np.ndarray:
         """``(C + 2, M, M)`` uint8 window centred on the robot's coarse cell."""

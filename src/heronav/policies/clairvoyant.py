@@ -11,7 +11,8 @@ This is a reference for the benchmark, not a policy: no method can see the futur
 success rate bounds what a method with the same actions could reach in the same episodes. The
 search keeps one robot position per 5 cm cell and step, so what it finds is feasible and what
 it misses it may have missed: the success rate it reports is a lower bound on the clairvoyant
-optimum.
+optimum. It knows the whole layout and the crowd's future, beyond every information set of the
+benchmark: it is labelled :data:`INFORMATION` (``clairvoyant``), shown as :data:`DISPLAY_NAME`.
 
 The candidate steps go through the env's own transition (:mod:`heronav.sim.transition`):
 :func:`~heronav.sim.robot_motion`, :func:`~heronav.sim.sweep_pedestrians`,
@@ -49,6 +50,11 @@ from heronav.sim import (
 )
 from heronav.sim.collision import point_segment_sq
 from heronav.sim.transition import P_DT, P_GOAL_TOL
+
+INFORMATION: str = "clairvoyant"
+"""The clairvoyant robot's information set: the whole layout and the crowd's future."""
+DISPLAY_NAME: str = "clairvoyant (ceiling)"
+"""The name benchmark tables give it (the ceiling of every cell)."""
 
 LATTICE_M = 0.025
 """Spacing of the obstacle distance lattice."""
@@ -373,6 +379,9 @@ class ClairvoyantExpert:
     """
 
     name = "clairvoyant"
+    information = INFORMATION
+    """:data:`INFORMATION`: the whole layout and the crowd's future."""
+    display_name = DISPLAY_NAME
 
     def __init__(self, fallback, *, threads: int = 1) -> None:
         self.fallback = fallback

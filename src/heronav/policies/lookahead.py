@@ -5,9 +5,14 @@ For every action the lookahead takes the env's own transition one step ahead
 predicted pedestrians and the known obstacle segments, the outcome and the reward of Eq. 2),
 builds the candidate next states with the predicted pedestrians (STGCN,
 :mod:`heronav.policies.hero_features`) and the next map (a crop of the shared map window: the
-known map, "exact", or the learned predictor of Eq. 8, "learned"), and picks
+known map, "exact", the learned predictor of Eq. 8, "learned", or the observed window with the
+ring beyond it unknown, "observed"), and picks
 ``argmax_a R + gamma^(dt v_p) V(S'_a)``, a terminal candidate (collision or goal) taking no
 bootstrap. All actions and envs go through the network in one batched pass.
+
+What the policy reads of the layout is its information set (:attr:`HeroPolicy.information`,
+:func:`heronav.policies.hero_config.information_set`): -l the 6.4 m window, -g the cumulative
+map, -k the whole layout.
 
 The configuration (:mod:`heronav.policies.hero_config`), the model
 (:mod:`heronav.policies.hero_model`) and the checkpoints
@@ -27,7 +32,13 @@ from heronav.envs.observations import Observer
 from heronav.geometry import world_to_cell
 from heronav.layouts import goal_distance_field
 from heronav.policies.hero_checkpoint import load_checkpoint, save_checkpoint, shipped_checkpoint
-from heronav.policies.hero_config import MAP_SOURCES, HeroConfig
+from heronav.policies.hero_config import (
+    INFORMATION_SETS,
+    MAP_SOURCES,
+    HeroConfig,
+    display_name,
+    information_set,
+)
 from heronav.policies.hero_features import make_candidates, predict_futures
 from heronav.policies.hero_model import HeroModel
 from heronav.policies.hero_net import Candidates
@@ -78,8 +89,9 @@ class Observed:
     Attributes:
         current: :class:`Candidates` of the observed state (``A = 1``).
         futures: ``[E, N, K+2, 2]`` pedestrian positions now and predicted ahead.
-        window: ``[E, C, S, S]`` uint8 map window (the true one for -l, whichever source), or
-            None without a map.
+        window: ``[E, C, S, S]`` uint8 map window (for -l the known one, also with "learned",
+            whose predictor it trains; with "observed" the ring beyond the 6.4 m window zero),
+            or None without a map.
         net_maps: the window given to the network (the learned prediction with "learned").
     """
 
@@ -101,6 +113,9 @@ class HeroPolicy:
     rollout of copies of the state and of the env's generators (:func:`heronav.sim.
     pedestrian_futures`; the pedestrians do not see the robot). It needs the env's generators:
     the evaluation runner hands them over through :meth:`bind_env`.
+
+    :attr:`information` is the policy's information set and :attr:`display_name` the name
+    benchmark tables give it (``HERO-l``, ``HERO-g``, ``HERO-k``).
     """
 
     name = "hero"
@@ -120,6 +135,10 @@ class HeroPolicy:
         self._venv: Any = None
         self.cfg = model.cfg
         self.env_cfg = env_cfg
+        if self.cfg.goal_distance == "observed_geodesic" and not env_cfg.observation.cumulative_map:
+            raise ValueError(
+                "goal_distance 'observed_geodesic' needs observation.cumulative_map = true"
+            )
         self.predictor = predictor or Predictor.load(self.cfg.predictor)
         if abs(self.predictor.dt_s - env_cfg.dt_s) > 1e-9:
             raise ValueError(
@@ -132,10 +151,27 @@ class HeroPolicy:
         self._sim: Simulator | None = None
         self.hidden = torch.zeros(0, model.value.hidden_size)
         self.h_in = torch.zeros(0, model.value.hidden_size)
-        self._goal_fields: dict[int, tuple[tuple[str, bytes], np.ndarray]] = {}
+        self._goal_fields: dict[int, tuple[tuple[Any, ...], np.ndarray]] = {}
         self._par = kernel_params(env_cfg)
         self.last_q: np.ndarray | None = None
         self.last_obstacle_hit: np.ndarray | None = None
+
+    @property
+    def information(self) -> str:
+        """The information set, ``"l"``, ``"g"`` or ``"k"``
+        (:func:`~heronav.policies.hero_config.information_set` of the config, in layouts
+        when the env config's scenario is ``crowd+env``)."""
+        return information_set(self.cfg, layouts=self._in_layouts)
+
+    @property
+    def display_name(self) -> str:
+        """``HERO-l``, ``HERO-g`` or ``HERO-k`` (:func:`~heronav.policies.hero_config.
+        display_name`)."""
+        return display_name(self.cfg, layouts=self._in_layouts)
+
+    @property
+    def _in_layouts(self) -> bool:
+        return self.env_cfg.scenario.kind == "crowd+env"
 
     def bind_env(self, venv: Any) -> None:
         """Read the vector env's generators (``np_random_list``) for ``true_futures``."""
@@ -198,14 +234,19 @@ class HeroPolicy:
         self, sim: Simulator | None, state: WorldState, pos: np.ndarray
     ) -> np.ndarray | None:
         """``(E, A)`` geodesic distances from the poses ``pos (E, A, 2)`` to each env's goal
-        (``goal_distance: geodesic``; -1, the straight line, in open space and where the
-        field has no value), or None for the straight line everywhere. Each env's field is
-        computed once per goal, on the grid inflated by the robot radius less one cell, so that
-        every pose the robot can stand on has a value."""
-        if self.cfg.goal_distance == "euclidean":
+        (-1, the straight line, in open space and where the field has no value), or None for
+        the straight line everywhere (``goal_distance: euclidean``). The field is on the grid
+        inflated by the robot radius less one cell, so that every pose the robot can stand on
+        has a value: with ``geodesic`` the whole layout's, computed once per goal; with
+        ``observed_geodesic`` that of the layout as observed (env ``e``'s cumulative map,
+        never-seen cells free, :meth:`heronav.layouts.CumulativeMap.observed_layout`),
+        computed again only when the observed cells change, so it reads nothing the robot has
+        not seen."""
+        mode = self.cfg.goal_distance
+        if mode == "euclidean":
             return None
         if sim is None:
-            raise ValueError("goal_distance 'geodesic': observe the state before its candidates")
+            raise ValueError(f"goal_distance {mode!r}: observe the state before its candidates")
         if sim.cfg.scenario.kind != "crowd+env":
             return None
         out = np.full(pos.shape[:2], -1.0)
@@ -213,10 +254,21 @@ class HeroPolicy:
             li = int(state.layout[e])
             if li < 0:
                 continue
-            lay = sim.layout(li)
-            key = (lay.name, state.robot_goal[e].tobytes())
-            if self._goal_fields.get(e, (None,))[0] != key:
-                field = goal_distance_field(lay, state.robot_goal[e], self.env_cfg.robot.radius_m)
+            if mode == "geodesic":
+                lay = sim.layout(li)
+                key: tuple[Any, ...] = (lay.name, state.robot_goal[e].tobytes())
+            else:
+                cm = self.observer(sim).cumulative(e)
+                if cm is None:
+                    raise ValueError(
+                        f"goal_distance 'observed_geodesic': env {e} has no cumulative map"
+                    )
+                lay = cm.layout
+                key = (cm, cm.revision, state.robot_goal[e].tobytes())  # cm: by identity
+            cached = self._goal_fields.get(e)
+            if cached is None or cached[0] != key:
+                src = lay if mode == "geodesic" else cm.observed_layout()
+                field = goal_distance_field(src, state.robot_goal[e], self.env_cfg.robot.radius_m)
                 self._goal_fields[e] = (key, field)
             field = self._goal_fields[e][1]
             rc = world_to_cell(pos[e], lay.origin_m, lay.resolution_m)
@@ -260,6 +312,11 @@ class HeroPolicy:
         p, cell = self.cfg.pad_cells, self.cfg.map_cell_m
         cells = int(round(ob.window_m / cell)) + 2 * p
         window = self.observer(sim).window_maps(state, cells * cell, cells)
+        if self.cfg.next_map == "observed":  # the ring beyond the 6.4 m window: unknown
+            window[..., :p, :] = 0
+            window[..., -p:, :] = 0
+            window[..., :p] = 0
+            window[..., -p:] = 0
         if self.model.map_predictor is None:
             return window, torch.from_numpy(window)
         inner = torch.from_numpy(np.ascontiguousarray(window[..., p:-p, p:-p]))
@@ -409,6 +466,7 @@ def _visible_first(obs: dict[str, np.ndarray]) -> np.ndarray:
 
 
 __all__ = [
+    "INFORMATION_SETS",
     "MAP_SOURCES",
     "HeroConfig",
     "HeroModel",

@@ -5,6 +5,9 @@ constraints, with the pedestrians' current (ground-truth) positions and velociti
 ORCA robot does. Pedestrians ignore the robot (it is invisible to them), so by default the robot
 takes full responsibility (``alpha = 1``) for avoiding them; ``responsibility=0.5`` is CrowdNav's
 ORCA robot, which wrongly assumes they reciprocate.
+
+Both read the whole layout (ORCA's obstacle constraints from every polygon in range, the planner's
+path on the whole grid): their information set is ``k`` (DESIGN.md "Benchmark protocol (v2)").
 """
 
 from __future__ import annotations
@@ -47,6 +50,14 @@ class OrcaStar:
     """
 
     name = "orca"
+    information = "k"
+    """The information set: the whole layout (its obstacle polygons) and the pedestrians'
+    true velocities."""
+
+    @property
+    def display_name(self) -> str:
+        """``ORCA*-k`` (``ORCA-k`` for a responsibility other than 1, CrowdNav's robot)."""
+        return "ORCA*-k" if self.responsibility == 1.0 else "ORCA-k"
 
     def __init__(
         self,
@@ -142,6 +153,13 @@ class GeodesicOrca(OrcaStar):
     """
 
     name = "planner"
+    information = "k"
+    """The information set: the whole layout (the path is planned on its grid)."""
+
+    @property
+    def display_name(self) -> str:
+        """``planner-k``."""
+        return "planner-k"
 
     def __init__(
         self,
