@@ -9,5 +9,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 python -m pip install --upgrade pip
 python -m pip install "torch==2.13.0"
-python -m pip install -e ".[dev]"
+python -m pip install -e ".[dev,ray]"
 python -m pip install --no-deps "pyrvo==0.4.3" || echo "pyrvo wheel unavailable: RVO2 agreement tests will skip"

@@ -26,9 +26,12 @@ def run(
 ) -> list[dict[str, Any]]:
     """Plan and replay the evaluation episodes ``first_episode + k`` (seed ``seeds[k]``, layout
     ``(first_episode + k) mod L``, as :func:`heronav.evaluation.evaluate`). One row per episode:
-    ``episode, seed, layout, status, planned_steps, alive_steps, outcome, steps``; ``outcome``
-    is the env's at the end of the replay of a found plan, else ``not found``. ``lattice_m``,
+    the evaluation row (``heronav.evaluation.ROW_KEYS``) of the replayed plan, plus ``status``,
+    ``planned_steps`` and ``alive_steps``; ``outcome`` is the env's at the end of the replay of
+    a found plan, else ``not found`` (a failure, with no steps and NaN metrics). ``lattice_m``,
     ``dedup_m`` and ``sample_m``: :data:`LATTICE_M`, :data:`DEDUP_M`, :data:`SAMPLE_M`."""
+    from heronav.envs.info import INFO_KEYS
+    from heronav.evaluation.metrics import ROW_KEYS, EpisodeAccumulator
     from heronav.evaluation.runner import episode_layout
 
     cfg = cfg.replace(action="discrete")
@@ -48,7 +51,8 @@ def run(
         if layout is not None:
             opts["layout"] = layout
         venv.reset(seed=[int(seeds[k])], options=opts)
-        name = venv.sim.layout_names[int(venv.state.layout[0])]
+        li = int(venv.state.layout[0])
+        name = venv.sim.layout_names[li] if li >= 0 else "open"
         plan = plan_episode(
             venv.sim,
             venv.state,
@@ -58,26 +62,33 @@ def run(
             dedup_m=dedup_m,
             sample_m=sample_m,
         )
-        outcome, steps = "not found", 0
+        acc = EpisodeAccumulator(cfg.reward.gamma, cfg.dt_s, cfg.robot.v_pref)
+        outcome = "not found"
         for a in plan.actions:
             _, _, term, trunc, info = venv.step(np.array([a]))
-            steps += 1
+            acc.add({key: info[key][0] for key in INFO_KEYS})
             if term[0] or trunc[0]:
                 outcome = OUTCOMES[int(info["outcome"][0])]
                 break
         else:
             if plan.status == "found":
                 outcome = "running"  # the replay did not end where the plan did
-        rows.append(
-            {
-                "episode": first_episode + k,
-                "seed": int(seeds[k]),
-                "layout": name,
-                "status": plan.status,
-                "planned_steps": len(plan.actions),
-                "alive_steps": plan.alive_steps,
-                "outcome": outcome,
-                "steps": steps,
-            }
+        meta = {
+            "episode": first_episode + k,
+            "seed": int(seeds[k]),
+            "layout": name,
+            "n_humans": int(venv.state.ped_active[0].sum()),
+        }
+        if acc.rewards:
+            row = acc.row(**meta)
+        else:
+            row = {key: meta.get(key, float("nan")) for key in ROW_KEYS}
+            row.update(steps=0, discomfort_steps=0, intrusion_steps=0)
+        row.update(
+            outcome=outcome,
+            status=plan.status,
+            planned_steps=len(plan.actions),
+            alive_steps=plan.alive_steps,
         )
+        rows.append(row)
     return rows

@@ -106,10 +106,68 @@ def register(subparsers: Any) -> None:
     r.add_argument("--fps", type=int, default=4)
     r.set_defaults(func=run_render)
 
+    b = subparsers.add_parser("bench", help="the benchmark: protocol v2 tables")
+    bsub = b.add_subparsers(dest="bench_command", metavar="BENCH_COMMAND")
+    t = bsub.add_parser("tables", help="regenerate Tables 1-3 from checkpoints (protocol v2)")
+    t.add_argument("--table", choices=["1", "2", "3", "all"], default="all")
+    t.add_argument("--episodes", type=int, default=None,
+                   help="test episodes per cell (default: the protocol's 1,000)")  # fmt: skip
+    _add_runner(t)
+    t.add_argument("--out", default="results", help="folder for tables.md, cells.csv, ...")
+    t.add_argument("--force", action="store_true", help="recompute cached cells")
+    t.add_argument("--methods", nargs="+", default=None,
+                   help="only these methods (e.g. ORCA* HERO-k ceiling; default: all)")  # fmt: skip
+    t.add_argument("--runs", default=None,
+                   help="training runs: <config>-s<seed>/best.pt (default runs/hero)")  # fmt: skip
+    t.set_defaults(func=run_tables)
+    b.set_defaults(func=lambda args: b.print_help() or 0)
+
     d = subparsers.add_parser("demo", help="shipped models and baselines on the crowd test seeds")
     d.add_argument("--episodes", type=int, default=100)
     d.add_argument("--out", default="demo", help="directory for the recorded HERO episode")
     d.set_defaults(func=run_demo)
+
+
+def _add_runner(p: argparse.ArgumentParser) -> None:
+    from heronav.bench.runners import BACKENDS, CHUNK_EPISODES
+
+    p.add_argument("--backend", choices=list(BACKENDS), default="serial",
+                   help="serial, a process pool, or Ray tasks over episode chunks")  # fmt: skip
+    p.add_argument("--workers", type=int, default=1, help="processes / local Ray CPUs")
+    p.add_argument("--ray-address", default=None,
+                   help="ray: join this cluster (default: start Ray on this machine)")  # fmt: skip
+    p.add_argument("--chunk", type=int, default=CHUNK_EPISODES,
+                   help="episodes per chunk (the unit of work of every backend)")  # fmt: skip
+
+
+def run_tables(args: argparse.Namespace) -> int:
+    """``heronav bench tables``: compute (or read from the cache) and write the tables."""
+    from heronav.bench import tables
+    from heronav.bench.protocol import EPISODES
+
+    which = [1, 2, 3] if args.table == "all" else [int(args.table)]
+    episodes = EPISODES if args.episodes is None else int(args.episodes)
+    if episodes < 1:
+        raise SystemExit(f"--episodes: need at least 1, got {episodes}")
+    results = tables.compute(
+        which,
+        episodes=episodes,
+        backend=args.backend,
+        workers=args.workers,
+        chunk=args.chunk,
+        force=args.force,
+        ray_address=args.ray_address,
+        runs_dir=args.runs,
+        only=args.methods,
+    )
+    arguments = {"table": args.table, "episodes": episodes, "backend": args.backend,
+                 "workers": args.workers, "chunk": args.chunk, "methods": args.methods}  # fmt: skip
+    for path in tables.write(results, Path(args.out), arguments):
+        print(f"wrote {path}")
+    cached = sum(r.source == "cache" for r in results)
+    computed = sum(r.source == "computed" for r in results)
+    print(f"runs: {computed} computed, {cached} from the cache")
+    return 0
 
 
 def _policy(args: argparse.Namespace, cfg: EnvConfig):

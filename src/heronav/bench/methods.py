@@ -1,0 +1,118 @@
+"""The methods of the benchmark tables, per setting, with their information sets and runs.
+
+Every row of a table is a method with a suffix naming what it knows (DESIGN.md "Benchmark
+protocol (v2)", information sets): ``-l`` the agent-centric window and the goal, ``-g`` the map
+observed so far and the goal, ``-k`` the whole layout in advance; ORCA* and the geodesic
+planner are ``-k`` by nature, the clairvoyant ceiling also knows the crowd's future. A learned
+method has one run per training seed; a run without a checkpoint is *missing* and carries the
+command that would produce it, so that nothing is left out silently and nothing is filled in.
+
+The shipped crowd+env HERO models read the whole layout's geodesic distance field
+(``goal_distance: geodesic``), so they are ``HERO-k``; HERO-l and HERO-g under the v2
+information sets need retraining.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from heronav.bench.runners import MethodSpec
+
+SEEDS: tuple[int, ...] = (0, 1, 2)
+"""Training seeds of every learned method."""
+RUNS_DIR: str = "runs/hero"
+"""Where ``heronav train`` writes its runs (``<config stem>-s<seed>/best.pt``)."""
+
+
+@dataclass(frozen=True)
+class Run:
+    """One run of a method: its training seed (None: not learned) and what to evaluate, or the
+    command that would produce the missing checkpoint."""
+
+    seed: int | None
+    spec: MethodSpec | None
+    missing: str = ""
+
+
+@dataclass(frozen=True)
+class Method:
+    """A table row group: a method, its information suffix and its runs."""
+
+    name: str
+    suffix: str
+    learned: bool
+    runs: tuple[Run, ...]
+    note: str = ""
+
+    @property
+    def label(self) -> str:
+        """``ORCA*-k``, ``HERO-k (local map)``, ``ceiling``..."""
+        base = self.name if not self.suffix else f"{self.name}-{self.suffix}"
+        return f"{base} ({self.note})" if self.note else base
+
+
+_SHIPPED: dict[tuple[str, str], tuple[str, int]] = {
+    # (setting, config stem) -> (shipped file, the training seed it was chosen from)
+    ("crowd", "hero-l-crowd"): ("hero-l-crowd.pt", 1),
+    ("crowd+env", "hero-l-env"): ("hero-l-env.pt", 2),
+    ("crowd+env", "hero-g-env"): ("hero-g-env.pt", 1),
+}
+
+
+def _hero_runs(setting: str, stem: str, runs_dir: Path) -> tuple[Run, ...]:
+    """HERO runs of config ``configs/<stem>.yaml``: a trained ``best.pt`` of the seed under
+    ``runs_dir``, else the shipped model where it came from that seed, else missing."""
+    from heronav.policies.hero_checkpoint import WEIGHTS_DIR
+
+    shipped = _SHIPPED.get((setting, stem))
+    out = []
+    for seed in SEEDS:
+        path = runs_dir / f"{stem}-s{seed}" / "best.pt"
+        if not path.is_file() and shipped is not None and shipped[1] == seed:
+            path = WEIGHTS_DIR / shipped[0]
+        if path.is_file():
+            out.append(Run(seed, MethodSpec("hero", checkpoint=str(path))))
+        else:
+            cmd = f"heronav train --config configs/{stem}.yaml --seed {seed}"
+            out.append(Run(seed, None, cmd))
+    return tuple(out)
+
+
+def _missing(name: str, suffix: str, what: str) -> Method:
+    return Method(name, suffix, True, tuple(Run(s, None, what) for s in SEEDS))
+
+
+def methods(setting: str, *, table: int, runs_dir: str | Path = RUNS_DIR) -> tuple[Method, ...]:
+    """The methods of ``setting`` in table ``table`` (1: every method; 2: ORCA*, RGL, HERO)."""
+    runs_dir = Path(runs_dir)
+    classical = (
+        Method("ORCA*", "k", False, (Run(None, MethodSpec("orca")),)),
+        Method("planner", "k", False, (Run(None, MethodSpec("planner")),)),
+    )
+    if setting == "crowd+env":
+        ceiling_run = Run(None, MethodSpec("clairvoyant"))
+    else:
+        ceiling_run = Run(None, None, "the clairvoyant search plans in layouts only (crowd+env)")
+    ceiling = Method("ceiling", "", False, (ceiling_run,), "clairvoyant")
+    baselines_cmd = "the RGL / SG-D3QN / IR-RE3 baselines are not implemented yet"
+    if setting == "crowd":
+        hero = (Method("HERO", "l", True, _hero_runs(setting, "hero-l-crowd", runs_dir)),)
+        suffixes = ("l",)
+    else:
+        hero = (
+            Method("HERO", "k", True, _hero_runs(setting, "hero-l-env", runs_dir), "local map"),
+            Method(
+                "HERO", "k", True, _hero_runs(setting, "hero-g-env", runs_dir), "cumulative map"
+            ),
+            _missing("HERO", "l", "retraining HERO under the v2 -l information set"),
+            _missing("HERO", "g", "retraining HERO under the v2 -g information set"),
+        )
+        suffixes = ("l", "g")
+    if table == 2:
+        rgl = tuple(_missing("RGL", s, baselines_cmd) for s in suffixes)
+        return (classical[0], *rgl, *hero, ceiling)
+    others = tuple(
+        _missing(name, s, baselines_cmd) for name in ("RGL", "SG-D3QN", "IR-RE3") for s in suffixes
+    )
+    return (*classical, *others, *hero, ceiling)

@@ -1,0 +1,479 @@
+"""``heronav bench tables``: the paper's Tables 1-3 under protocol v2, from checkpoints.
+
+For every table, cell (setting and density, :mod:`heronav.bench.protocol`) and run of every
+method (:mod:`heronav.bench.methods`), the per-episode rows come from the results cache
+(:mod:`heronav.bench.cells`) or are computed by a runner (:mod:`heronav.bench.runners`) and
+stored at once. From the rows:
+
+- SR with its Wilson 95% interval, CO, CP, timeout, AS, AR; SR / ceiling, the ceiling being the
+  clairvoyant robot's SR on the same episodes;
+- for every run with a HERO run of the same suffix, the exact McNemar p of their successes,
+  paired over the same episodes (two-sided, binomial over the discordant pairs);
+- per learned method, the mean over its seeds.
+
+Written to the output folder: ``tables.md``, ``cells.csv`` (one row per cell and run; the same
+bytes for every runner), ``tables.json`` (package version, protocol hash, checkpoints' SHA-256,
+seeds, episode ranges, what came from the cache) and one figure per table
+(``table<N>.png``: SR with its interval per method and cell, the ceiling beside each group).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from heronav.bench import cells as cache
+from heronav.bench.methods import Method, Run, methods
+from heronav.bench.protocol import (
+    EPISODES,
+    SPLIT,
+    Cell,
+    cell_config,
+    protocol_hash,
+    table_cells,
+)
+from heronav.bench.runners import CHUNK_EPISODES, run_episodes
+from heronav.common.files import write_atomic
+from heronav.evaluation.metrics import summarize
+
+CSV_COLUMNS: tuple[str, ...] = (
+    "table",
+    "setting",
+    "density",
+    "method",
+    "seed",
+    "status",
+    "episodes",
+    "sr",
+    "sr_low",
+    "sr_high",
+    "co",
+    "cp",
+    "timeout",
+    "as",
+    "ar",
+    "sr_over_ceiling",
+    "mcnemar_p",
+    "vs",
+    "checkpoint_sha256",
+    "missing",
+)
+"""Columns of ``cells.csv``."""
+
+
+def mcnemar_p(a: Sequence[bool], b: Sequence[bool]) -> float:
+    """Exact two-sided McNemar p of paired successes ``a`` and ``b`` (same episodes): the
+    binomial(n = discordant pairs, 1/2) probability of a split at least as uneven."""
+    if len(a) != len(b):
+        raise ValueError(f"mcnemar_p: {len(a)} and {len(b)} episodes are not paired")
+    n01 = sum(1 for x, y in zip(a, b, strict=True) if x and not y)
+    n10 = sum(1 for x, y in zip(a, b, strict=True) if y and not x)
+    n = n01 + n10
+    if n == 0:
+        return 1.0
+    k = min(n01, n10)
+    tail = sum(math.comb(n, i) for i in range(k + 1)) / 2**n
+    return min(1.0, 2.0 * tail)
+
+
+@dataclass
+class RunResult:
+    """One run of a method in one cell."""
+
+    table: int
+    cell: Cell
+    method: Method
+    run: Run
+    rows: list[dict[str, Any]] | None = None
+    source: str = "missing"  # "cache", "computed" or "missing"
+    seconds: float = 0.0
+    summary: dict[str, Any] = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def successes(self) -> list[bool]:
+        return [r["outcome"] == "success" for r in self.rows or []]
+
+
+def _progress(total: int, desc: str, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="ep", leave=True)
+
+
+def compute(
+    tables: Sequence[int],
+    *,
+    episodes: int = EPISODES,
+    start: int = 0,
+    backend: str = "serial",
+    workers: int = 1,
+    chunk: int = CHUNK_EPISODES,
+    n_env: int = 16,
+    force: bool = False,
+    ray_address: str | None = None,
+    runs_dir: str | Path | None = None,
+    only: Sequence[str] | None = None,
+    progress: bool = True,
+    log=print,
+) -> list[RunResult]:
+    """Every run of every cell of ``tables``, from the cache or computed (``force``: always
+    computed). A cell is computed once even where two tables share it. ``only``: keep the
+    methods whose name (``HERO``), name and suffix (``HERO-k``) or label is listed."""
+    results: list[RunResult] = []
+    memo: dict[str, tuple[list[dict[str, Any]], str, float]] = {}
+    kw = {} if runs_dir is None else {"runs_dir": runs_dir}
+    for t in tables:
+        for cell in table_cells(t):
+            if not cell.available:
+                none = Method(cell.setting, "", False, ())
+                results.append(RunResult(t, cell, none, Run(None, None)))
+                continue
+            cfg = cell_config(cell)
+            for m in methods(cell.setting, table=t, **kw):
+                if only is not None and not {m.name, m.label, m.label.split(" (")[0]} & set(only):
+                    continue
+                for run in m.runs:
+                    res = RunResult(t, cell, m, run)
+                    results.append(res)
+                    if run.spec is None:
+                        continue
+                    key = cache.cell_key(run.spec, cell, start, episodes, chunk=chunk, n_env=n_env)
+                    res.extra["checkpoint_sha256"] = cache.checkpoint_digest(run.spec) or ""
+                    if key in memo:
+                        res.rows, res.source, res.seconds = memo[key]
+                        continue
+                    rows = None if force else cache.load(key)
+                    name = f"{cell.label} {m.label}" + ("" if run.seed is None else f" s{run.seed}")
+                    if rows is not None:
+                        res.rows, res.source = rows, "cache"
+                        log(f"{name}: {len(rows)} episodes from the cache")
+                    else:
+                        bar = _progress(episodes, name, progress)
+                        t0 = time.perf_counter()
+                        try:
+                            rows = run_episodes(
+                                run.spec,
+                                cfg,
+                                SPLIT,
+                                start,
+                                episodes,
+                                backend=backend,
+                                workers=workers,
+                                chunk=chunk,
+                                n_env=n_env,
+                                ray_address=ray_address,
+                                on_chunk=None if bar is None else bar.update,
+                            )
+                        finally:
+                            if bar is not None:
+                                bar.close()
+                        res.seconds = time.perf_counter() - t0
+                        res.rows, res.source = rows, "computed"
+                        meta = {"cell": cell.label, "method": m.label, "seed": run.seed,
+                                "episodes": [start, episodes], "seconds": res.seconds}  # fmt: skip
+                        cache.store(key, rows, meta)
+                        log(f"{name}: computed {len(rows)} episodes in {res.seconds:.0f} s")
+                    memo[key] = (res.rows, res.source, res.seconds)
+    _score(results)
+    return results
+
+
+def _score(results: list[RunResult]) -> None:
+    """Summaries, SR / ceiling and McNemar p against HERO of the same suffix, per cell."""
+    for r in results:
+        if r.rows is not None:
+            r.summary = summarize(r.rows) if r.rows else {}
+    by_cell: dict[tuple[int, str], list[RunResult]] = {}
+    for r in results:
+        by_cell.setdefault((r.table, r.cell.label), []).append(r)
+    for group in by_cell.values():
+        ceiling = next((r for r in group if r.method.name == "ceiling" and r.rows), None)
+        for r in group:
+            if not r.rows:
+                continue
+            if ceiling is not None and ceiling.summary["sr"] > 0:
+                r.extra["sr_over_ceiling"] = r.summary["sr"] / ceiling.summary["sr"]
+            if r.method.name in ("HERO", "ceiling"):
+                continue
+            ref = next(
+                (h for h in group if h.method.name == "HERO" and h.method.suffix == r.method.suffix
+                 and h.rows and (r.run.seed is None or h.run.seed == r.run.seed)),
+                None,
+            ) or next(
+                (h for h in group if h.method.name == "HERO" and h.method.suffix == r.method.suffix
+                 and h.rows),
+                None,
+            )  # fmt: skip
+            if ref is not None:
+                r.extra["mcnemar_p"] = mcnemar_p(r.successes, ref.successes)
+                r.extra["vs"] = f"{ref.method.label} s{ref.run.seed}"
+
+
+def _fmt(v: Any, digits: int = 3) -> str:
+    if v is None or v == "":
+        return ""
+    if isinstance(v, float):
+        return "" if not math.isfinite(v) else f"{v:.{digits}f}"
+    return str(v)
+
+
+def csv_rows(results: Sequence[RunResult]) -> list[dict[str, str]]:
+    """The rows of ``cells.csv`` (strings, runner-independent: no timings, no cache sources)."""
+    out = []
+    for r in results:
+        s = r.summary
+        status = "ok" if r.rows else ("missing" if r.run.spec is None else "empty")
+        if not r.cell.available:
+            status = "missing"
+        out.append(
+            {
+                "table": str(r.table),
+                "setting": r.cell.setting,
+                "density": "" if r.cell.density is None else f"{r.cell.density:g}",
+                "method": r.method.label if r.cell.available else "",
+                "seed": "" if r.run.seed is None else str(r.run.seed),
+                "status": status,
+                "episodes": str(s.get("episodes", "")),
+                **{k: _fmt(s.get(k)) for k in ("sr", "sr_low", "sr_high", "co", "cp", "timeout")},
+                "as": _fmt(s.get("as"), 2),
+                "ar": _fmt(s.get("ar")),
+                "sr_over_ceiling": _fmt(r.extra.get("sr_over_ceiling")),
+                "mcnemar_p": _fmt(r.extra.get("mcnemar_p"), 4),
+                "vs": r.extra.get("vs", ""),
+                "checkpoint_sha256": r.extra.get("checkpoint_sha256", ""),
+                "missing": _missing_text(r),
+            }
+        )
+    return out
+
+
+def _missing_text(r: RunResult) -> str:
+    if not r.cell.available:
+        return f"the {r.cell.setting} setting is not implemented yet"
+    return r.run.missing if r.run.spec is None else ""
+
+
+def write_csv(results: Sequence[RunResult], path: Path) -> Path:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(CSV_COLUMNS), lineterminator="\n")
+    w.writeheader()
+    w.writerows(csv_rows(results))
+    return write_atomic(path, buf.getvalue())
+
+
+TABLE_TITLES: dict[int, str] = {
+    1: "Table 1: crowd+env, the density ladder (test layouts)",
+    2: "Table 2: crowd, dataset and crowd+env at the headline density",
+    3: "Table 3: ETH/UCY replay (dataset)",
+}
+
+
+def markdown(results: Sequence[RunResult], episodes: int) -> str:
+    """``tables.md``: per table and cell, the runs, the seed means and the missing entries."""
+    lines = [
+        "# Benchmark tables (protocol v2)",
+        "",
+        f"Protocol `{protocol_hash()}`, {episodes} test episodes per cell (test seeds from "
+        "2,000,000, test layouts). SR with its Wilson 95% interval; SR/ceil.: SR over the "
+        "clairvoyant robot's SR on the same episodes; p: exact McNemar against HERO of the "
+        "same suffix, paired over the episodes. Suffixes: -l window only, -g observed map, "
+        "-k whole layout known in advance.",
+    ]
+    tables = sorted({r.table for r in results})
+    head = "| method | seed | SR [95% CI] | CO | CP | timeout | AS | AR | SR/ceil. | p |"
+    for t in tables:
+        lines += ["", f"## {TABLE_TITLES[t]}"]
+        cells_t = []
+        for r in results:
+            if r.table == t and r.cell not in cells_t:
+                cells_t.append(r.cell)
+        for cell in cells_t:
+            group = [r for r in results if r.table == t and r.cell == cell]
+            lines += ["", f"### {cell.label}", ""]
+            if not cell.available:
+                lines.append(f"Missing: {_missing_text(group[0])}.")
+                continue
+            lines += [head, "|" + "---|" * 10]
+            missing = []
+            for m in _unique_methods(group):
+                runs = [r for r in group if r.method is m]
+                have = [r for r in runs if r.rows]
+                for r in have:
+                    lines.append(_md_row(m.label, r))
+                if m.learned and have:
+                    lines.append(_md_mean(m.label, have))
+                gaps: dict[str, list[int]] = {}
+                for r in runs:
+                    if r.run.spec is None:
+                        gaps.setdefault(r.run.missing, []).extend(
+                            [] if r.run.seed is None else [r.run.seed]
+                        )
+                for text, seeds in gaps.items():
+                    which = "" if not seeds else f" seed{'s' * (len(seeds) > 1)} {_join(seeds)}"
+                    text = f"`{text}`" if text.startswith("heronav ") else text
+                    missing.append(f"- {m.label}{which}: {text}")
+            if missing:
+                lines += ["", "Missing (not run, nothing filled in):", *missing]
+    return "\n".join(lines) + "\n"
+
+
+def _join(seeds: Sequence[int]) -> str:
+    return ", ".join(str(s) for s in seeds)
+
+
+def _unique_methods(group: Sequence[RunResult]) -> list[Method]:
+    out: list[Method] = []
+    for r in group:
+        if all(r.method is not m for m in out):
+            out.append(r.method)
+    return out
+
+
+def _md_row(label: str, r: RunResult) -> str:
+    s = r.summary
+    ci = f"{s['sr']:.3f} [{s['sr_low']:.3f}, {s['sr_high']:.3f}]"
+    cols = [
+        label,
+        "" if r.run.seed is None else str(r.run.seed),
+        ci,
+        *(_fmt(s[k]) for k in ("co", "cp", "timeout")),
+        _fmt(s["as"], 2),
+        _fmt(s["ar"]),
+        _fmt(r.extra.get("sr_over_ceiling")),
+        _fmt(r.extra.get("mcnemar_p"), 4),
+    ]
+    return "| " + " | ".join(cols) + " |"
+
+
+def _md_mean(label: str, runs: Sequence[RunResult]) -> str:
+    def mean(k: str) -> float:
+        vals = [r.summary[k] for r in runs if math.isfinite(r.summary[k])]
+        return sum(vals) / len(vals) if vals else float("nan")
+
+    ratio = [r.extra["sr_over_ceiling"] for r in runs if "sr_over_ceiling" in r.extra]
+    cols = [
+        f"**{label}**",
+        f"mean of {len(runs)}",
+        f"{mean('sr'):.3f}",
+        *(_fmt(mean(k)) for k in ("co", "cp", "timeout")),
+        _fmt(mean("as"), 2),
+        _fmt(mean("ar")),
+        _fmt(sum(ratio) / len(ratio)) if ratio else "",
+        "",
+    ]
+    return "| " + " | ".join(cols) + " |"
+
+
+def metadata(results: Sequence[RunResult], args: dict[str, Any]) -> dict[str, Any]:
+    """``tables.json``: how the tables were made and every run's summary."""
+    import heronav
+
+    runs = []
+    for r in results:
+        runs.append(
+            {
+                "table": r.table,
+                "cell": r.cell.label,
+                "method": r.method.label,
+                "seed": r.run.seed,
+                "kind": None if r.run.spec is None else r.run.spec.kind,
+                "checkpoint": None if r.run.spec is None else r.run.spec.checkpoint,
+                "checkpoint_sha256": r.extra.get("checkpoint_sha256") or None,
+                "source": r.source if r.rows is not None else "missing",
+                "seconds": round(r.seconds, 1),
+                "missing": _missing_text(r) or None,
+                "summary": {k: _json_num(v) for k, v in r.summary.items()},
+                **{k: _json_num(v) for k, v in r.extra.items() if k != "checkpoint_sha256"},
+            }
+        )
+    return {
+        "heronav": heronav.__version__,
+        "protocol": protocol_hash(),
+        "split": SPLIT,
+        "seed_first": 2_000_000 + int(args.get("start", 0)),
+        "episodes": [int(args.get("start", 0)), int(args["episodes"])],
+        "arguments": args,
+        "runs": runs,
+    }
+
+
+def _json_num(v: Any) -> Any:
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def figure(results: Sequence[RunResult], table: int, path: Path) -> Path | None:
+    """SR with its 95% interval per method, grouped by cell, the ceiling as a line over each
+    group; None where the table has no computed run."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    group_cells = []
+    for r in results:
+        if r.table == table and r.rows and r.cell not in group_cells:
+            group_cells.append(r.cell)
+    if not group_cells:
+        return None
+    fig, ax = plt.subplots(figsize=(2.6 + 2.2 * len(group_cells), 3.6))
+    labels: list[str] = []
+    for r in results:
+        if r.table == table and r.rows and r.method.name != "ceiling":
+            lab = r.method.label + ("" if r.run.seed is None else f" s{r.run.seed}")
+            if lab not in labels:
+                labels.append(lab)
+    width = 0.8 / max(1, len(labels))
+    cmap = plt.get_cmap("tab10")
+    for gi, cell in enumerate(group_cells):
+        group = [r for r in results if r.table == table and r.cell == cell and r.rows]
+        for r in group:
+            if r.method.name == "ceiling":
+                ax.hlines(r.summary["sr"], gi - 0.42, gi + 0.42, colors="k", linestyles="--")
+                continue
+            lab = r.method.label + ("" if r.run.seed is None else f" s{r.run.seed}")
+            i = labels.index(lab)
+            x = gi - 0.4 + width * (i + 0.5)
+            s = r.summary
+            err = [[s["sr"] - s["sr_low"]], [s["sr_high"] - s["sr"]]]
+            ax.bar(x, s["sr"], width * 0.9, color=cmap(i % 10), label=lab if gi == 0 else None)
+            ax.errorbar(x, s["sr"], yerr=err, fmt="none", ecolor="k", capsize=2, lw=0.8)
+    if any(r.method.name == "ceiling" for c in group_cells for r in results
+           if r.table == table and r.cell == c and r.rows):  # fmt: skip
+        ax.plot([], [], "k--", label="ceiling (clairvoyant)")
+    ax.set_xticks(range(len(group_cells)), [c.label for c in group_cells])
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("SR (95% interval)")
+    ax.set_title(TABLE_TITLES[table], fontsize=9)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5))
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=120)
+    plt.close(fig)
+    return write_atomic(path, buf.getvalue())
+
+
+def write(results: Sequence[RunResult], out: Path, args: dict[str, Any]) -> list[Path]:
+    """Write ``tables.md``, ``cells.csv``, ``tables.json`` and the figures into ``out``."""
+    out = Path(out)
+    paths = [
+        write_atomic(out / "tables.md", markdown(results, int(args["episodes"]))),
+        write_csv(results, out / "cells.csv"),
+        write_atomic(out / "tables.json", json.dumps(metadata(results, args), indent=1) + "\n"),
+    ]
+    for t in sorted({r.table for r in results}):
+        p = figure(results, t, out / f"table{t}.png")
+        if p is not None:
+            paths.append(p)
+    return paths

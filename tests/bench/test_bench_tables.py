@@ -1,0 +1,125 @@
+"""Protocol v2 tables: the runners agree, cells are cached and resumed, McNemar is exact, and
+what is not available is listed, never filled in."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from heronav.bench import cells, tables
+from heronav.bench.methods import methods
+from heronav.bench.protocol import DENSITIES, Cell, cell_config, protocol_hash, table_cells
+from heronav.bench.runners import MethodSpec, chunks, run_episodes
+from heronav.cli import main
+from heronav.policies.hero_checkpoint import shipped_checkpoint
+
+
+@pytest.fixture
+def bench_cache(tmp_path, monkeypatch):
+    """A fresh results cache (the layout cache stays where it is)."""
+    d = tmp_path / "bench-cache"
+    monkeypatch.setattr(cells, "cells_dir", lambda: d)
+    return d
+
+
+def test_mcnemar_p_is_the_exact_binomial_tail():
+    # 5 discordant pairs, all one way: 2 * (1/2)^5
+    a = [True] * 5 + [False] * 3
+    b = [False] * 5 + [False] * 3
+    assert tables.mcnemar_p(a, b) == pytest.approx(2 / 32)
+    # 1 against 4: 2 * (C(5,0) + C(5,1)) / 32
+    a = [True, False, False, False, False, True]
+    b = [False, True, True, True, True, True]
+    assert tables.mcnemar_p(a, b) == pytest.approx(2 * 6 / 32)
+    assert tables.mcnemar_p([True, False], [True, False]) == 1.0
+    with pytest.raises(ValueError, match="not paired"):
+        tables.mcnemar_p([True], [True, False])
+
+
+def test_protocol_cells_and_configs():
+    assert [c.density for c in table_cells(1)] == list(DENSITIES)
+    cfg = cell_config(Cell("crowd+env", 0.05))
+    assert cfg.scenario.split == "test" and cfg.scenario.humans_per_m2 == 0.05
+    assert cfg.scenario.n_humans == 10
+    assert cell_config(Cell("crowd")).scenario.kind == "crowd"
+    with pytest.raises(ValueError, match="not available yet"):
+        cell_config(Cell("dataset"))
+    assert len(protocol_hash()) == 16
+
+
+def test_method_specs_and_chunks_reject_bad_input():
+    with pytest.raises(ValueError, match="kind: 'rgl' is not one of"):
+        MethodSpec("rgl")
+    with pytest.raises(ValueError, match="checkpoint: required for kind 'hero'"):
+        MethodSpec("hero")
+    with pytest.raises(ValueError, match="backend: 'mpi'"):
+        run_episodes(MethodSpec("orca"), cell_config(Cell("crowd")), "test", 0, 2, backend="mpi")
+    got = chunks(MethodSpec("orca"), cell_config(Cell("crowd")), "test", 5, 7, chunk=3)
+    assert [(c.start, c.n) for c in got] == [(5, 3), (8, 3), (11, 1)]
+
+
+def test_the_shipped_models_are_labelled_by_what_they_know():
+    env = {m.label: m for m in methods("crowd+env", table=1)}
+    assert env["ORCA*-k"].runs[0].spec == MethodSpec("orca")
+    hero_k = env["HERO-k (local map)"]
+    have = [r for r in hero_k.runs if r.spec is not None]
+    assert [r.seed for r in have] == [2]
+    assert have[0].spec.checkpoint == str(shipped_checkpoint("crowd+env", "l"))
+    assert all(r.spec is None and r.missing for r in env["HERO-l"].runs)
+    assert all(r.spec is None for r in env["RGL-g"].runs)
+    crowd = {m.label: m for m in methods("crowd", table=2)}
+    assert set(crowd) == {"ORCA*-k", "RGL-l", "HERO-l", "ceiling (clairvoyant)"}
+    assert crowd["ceiling (clairvoyant)"].runs[0].spec is None  # no layout to plan in
+
+
+@pytest.mark.parametrize("backend", ["process", "ray"])
+def test_runners_give_the_rows_of_the_serial_run(backend):
+    if backend == "ray":
+        pytest.importorskip("ray")
+    cfg = cell_config(Cell("crowd+env", 0.1))
+    spec = MethodSpec("hero", checkpoint=str(shipped_checkpoint("crowd+env", "l")))
+    serial = run_episodes(spec, cfg, "test", 3, 5, chunk=2, n_env=2)
+    other = run_episodes(spec, cfg, "test", 3, 5, chunk=2, n_env=2, backend=backend, workers=2)
+    assert [r["episode"] for r in serial] == [3, 4, 5, 6, 7]
+    assert other == serial
+
+
+def test_tables_are_cached_resumed_and_list_what_is_missing(bench_cache, tmp_path, capsys):
+    argv = ["bench", "tables", "--table", "1", "--episodes", "3", "--chunk", "2",
+            "--methods", "ORCA*", "ceiling", "--out"]  # fmt: skip
+    assert main([*argv, str(tmp_path / "a")]) == 0
+    first = capsys.readouterr().out
+    assert "runs: 6 computed, 0 from the cache" in first
+    # one cell lost (a run killed before writing it): only that one is computed again
+    entries = sorted(bench_cache.glob("*.json"))
+    assert len(entries) == 6
+    entries[0].unlink()
+    assert main([*argv, str(tmp_path / "b")]) == 0
+    assert "runs: 1 computed, 5 from the cache" in capsys.readouterr().out
+    assert main([*argv, str(tmp_path / "c")]) == 0
+    assert "runs: 0 computed, 6 from the cache" in capsys.readouterr().out
+    a, c = ((tmp_path / d / "cells.csv").read_bytes() for d in "ac")
+    assert a == c
+    md = (tmp_path / "a" / "tables.md").read_text()
+    assert "### crowd+env@0.05" in md and "ceiling (clairvoyant)" in md
+    meta = json.loads((tmp_path / "a" / "tables.json").read_text())
+    assert meta["protocol"] == protocol_hash() and meta["episodes"] == [0, 3]
+    runs = {(r["cell"], r["method"]): r for r in meta["runs"]}
+    ceil = runs[("crowd+env@0.05", "ceiling (clairvoyant)")]
+    orca = runs[("crowd+env@0.05", "ORCA*-k")]
+    if ceil["summary"]["sr"]:
+        assert math.isclose(orca["sr_over_ceiling"], orca["summary"]["sr"] / ceil["summary"]["sr"])
+    assert (tmp_path / "a" / "table1.png").stat().st_size > 0
+
+
+def test_unavailable_settings_are_listed_with_the_reason(bench_cache, tmp_path):
+    assert main(["bench", "tables", "--table", "3", "--episodes", "2",
+                 "--out", str(tmp_path)]) == 0  # fmt: skip
+    assert (
+        "Missing: the dataset setting is not implemented yet."
+        in (tmp_path / "tables.md").read_text()
+    )
+    rows = (tmp_path / "cells.csv").read_text().splitlines()
+    assert len(rows) == 2 and rows[1].startswith("3,dataset,,,,missing")
