@@ -109,6 +109,36 @@ def test_batch_with_masks_layouts_and_responsibility_equals_fresh_selection():
         pos, vel = pos + new * 0.25, new
 
 
+def test_plain_and_full_calls_share_a_shape():
+    """Calls without masks and responsibilities take the plan's plain kernel, the others the
+    full one; interleaved on one shape (one neighbour history), with other parameters and
+    obstacles between them, every call equals the fresh selection."""
+    from heronav.crowd import orca
+
+    pos, vel, pref, radii, vmax, polys = random_case("rectangles", 7)
+    n = len(pos)
+    obs = ObstacleSet.from_polygons(polys)
+    rng = np.random.default_rng(2)
+    alpha = rng.uniform(0, 1, (n, n))
+    calls = [
+        ({}, obs, PARAMS),
+        ({"active": np.arange(n) % 3 != 0}, obs, PARAMS),
+        ({}, None, None),
+        ({"alpha": alpha}, obs, None),
+        ({}, obs, OrcaParams(max_neighbors=3)),
+        ({"visible": np.arange(n) % 4 != 1}, None, PARAMS),
+    ]
+    for step in range(3 * len(calls)):
+        extra, obstacles, params = calls[step % len(calls)]
+        masks = {k: v for k, v in extra.items() if k != "alpha"}
+        a = extra.get("alpha")
+        new = orca_velocities(pos, vel, pref, radii, vmax, obstacles, params, a, **masks)
+        want = _fresh(pos, vel, pref, radii, vmax, obstacles, params, a, **masks)
+        np.testing.assert_array_equal(new, want)
+        pos, vel = pos + new * 0.1, new
+    assert pos.shape in orca._plain_calls
+
+
 def test_converted_arguments_give_the_same_velocities():
     """float32, lists, strided views, read-only arrays and int masks are copied into the
     kernel's types; the result is that of the equivalent float64 arrays."""

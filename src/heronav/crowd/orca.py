@@ -4,9 +4,11 @@
 call checks the shapes and values of the agent arrays it is handed as they are, fills work
 buffers kept per shape of ``positions`` (:class:`_CallPlan`) and runs the ORCA kernel of
 :mod:`heronav.crowd.kernel`; Python only picks the buffers, and copies arguments that are not
-C-contiguous float64 (bool for the masks) arrays. Bad input is named in Python, by the checks
-that :func:`prepare_agents` (used by :func:`step` and :class:`~heronav.crowd.crowd.Crowd`)
-runs too.
+C-contiguous float64 (bool for the masks) arrays. Calls without masks and responsibilities, on
+open space or one ``ObstacleSet``, take a kernel of nine arguments (the plan's ``plain``; each
+array argument costs the call time to type and unbox), the others one of fourteen. Bad input
+is named in Python, by the checks that :func:`prepare_agents` (used by :func:`step` and
+:class:`~heronav.crowd.crowd.Crowd`) runs too.
 """
 
 from __future__ import annotations
@@ -204,6 +206,47 @@ def orca_velocities(
             responsibilities outside [0, 1], or an ``env_layout`` that does not fit the
             obstacles; the message names the argument, what was found and what was expected.
     """
+    if responsibility is None and active is None and visible is None:
+        # the common call (no masks, no responsibilities) of a shape seen before, on open space
+        # or one ObstacleSet: the plan's plain kernel, for arguments of its types
+        try:
+            kernel, buf, shape = _plain_calls[positions.shape]
+            obs_buf = (_OPEN if obstacles is None else obstacles._shared_batch)._call_buffer
+        except (AttributeError, KeyError, TypeError):
+            pass
+        else:
+            if params is None:
+                params_f = _DEFAULT_PARAMS_F
+            else:
+                last = _last_params
+                params_f = last[1] if last[0] is params else _call_params(params)
+            out = _empty(shape)
+            try:
+                status = kernel(
+                    positions, velocities, pref_velocities, radii, max_speeds, params_f, obs_buf,
+                    buf, out,
+                )  # fmt: skip
+            except (TypeError, ValueError):  # not all of the kernel's array types: copies
+                return _general_velocities(
+                    positions, velocities, pref_velocities, radii, max_speeds, obstacles,
+                    params, None, None, None, convert=True,
+                )  # fmt: skip
+            if status == 0.0:  # _DONE
+                return out
+    return _general_velocities(
+        positions, velocities, pref_velocities, radii, max_speeds, obstacles, params,
+        responsibility, active, visible,
+    )  # fmt: skip
+
+
+def _general_velocities(
+    positions, velocities, pref_velocities, radii, max_speeds, obstacles, params, responsibility,
+    active, visible, convert=False,
+) -> np.ndarray:  # fmt: skip
+    """:func:`orca_velocities` for every call that its plain call (:attr:`_CallPlan.plain`)
+    does not finish: masks, responsibilities, obstacle batches, arrays to convert (``convert``:
+    known to be, the plain kernel turned their types down), the first call of a shape or an
+    obstacle range, bad input."""
     params_f = _DEFAULT_PARAMS_F if params is None else _call_params(params)
     plan = _plans.get(getattr(positions, "shape", None))
     if plan is None:
@@ -218,20 +261,23 @@ def orca_velocities(
         batch_obs = _resolve_obstacles(obstacles, plan.n_env)
         env_layout = _env_layout(batch_obs, plan.n_env)
     use_alpha = responsibility is not None
+    plain_call = not use_alpha and active is None and visible is None
     alpha = responsibility if use_alpha else plan.no_alpha
     act = plan.all_true if active is None else active
     vis = plan.all_true if visible is None else visible
     out = np.empty(plan.shape)
-    try:
-        status = plan.kernel(
-            positions, velocities, pref_velocities, radii, max_speeds, alpha, act, vis,
-            use_alpha, env_layout, params_f, batch_obs._call_buffer, plan.buf, out,
-        )  # fmt: skip
-    except (TypeError, ValueError):  # not all of the kernel's array types
-        status = None
-    else:
-        if status == _DONE:
-            return out
+    status = None
+    if not convert:
+        try:
+            status = plan.kernel(
+                positions, velocities, pref_velocities, radii, max_speeds, alpha, act, vis,
+                use_alpha, env_layout, params_f, batch_obs._call_buffer, plan.buf, out,
+            )  # fmt: skip
+        except (TypeError, ValueError):  # not all of the kernel's array types
+            pass
+        else:
+            if status == _DONE and (plan.plain is not None or not plain_call):
+                return out
     agents = (positions, velocities, pref_velocities, radii, max_speeds, alpha, act, vis)
     if status is None:  # copies that are
         agents = _converted(agents, use_alpha)
@@ -241,9 +287,12 @@ def orca_velocities(
         )
     if status != _DONE:
         _settle(status, plan, agents, use_alpha, env_layout, params_f, batch_obs, out)
+    if plan.plain is None and plain_call:
+        plan.set_plain()  # the next calls like this one take it
     return out
 
 
+_empty = np.empty
 _F64 = np.dtype(np.float64)
 _BOOL = np.dtype(np.bool_)
 _DONE = 0.0
@@ -307,18 +356,26 @@ class _CallPlan:
 
     ``buf`` (int64) holds ``(E, N, nf, ni, nb)``, ``nb_order`` (``nb_order[e, i]`` lists
     agent i's others, last sorted by their distance, :func:`_velocities_core`), ``ni`` ints of
-    work, then the float64 bits of ``agent_f`` and of ``nf`` floats of work, then ``nb``
-    words of the bool ``flags`` ``(E, N, 2)``. Its contents are written by the compiled call
+    work, then the float64 bits of ``agent_f`` and of ``nf`` floats of work, ``nb`` words of
+    the bool ``flags`` ``(E, N, 2)``, and the arguments that :attr:`plain` leaves out
+    (:func:`_plain_arguments`): ``E`` zeros (the env layouts), one zero (``alpha``) and the
+    words of ``E * N`` bools True (the masks). Its contents are written by the compiled call
     alone, which holds the GIL (:meth:`resize` makes a new buffer): concurrent calls cannot
     interleave on them.
+
+    ``kernel`` is the compiled call on all the arguments of :func:`_velocities_core`,
+    ``plain`` (set by the first call without masks and responsibilities) the one for calls
+    without them: fewer arguments to type and unbox, less time per call.
     """
 
     def __init__(self, shape: tuple[int, ...]):
         single, n_env, n_agents = _agent_shapes(shape, *(None,) * 7)
         self.shape = shape
+        self.single = single
         self.n_env = n_env
         self.n_agents = n_agents
         self.kernel = _kernel(single)
+        self.plain = None
         lead = shape[:-1]
         self.all_true = np.ones(lead, dtype=np.bool_)
         self.no_alpha = np.zeros((1,) * (len(lead) + 1))
@@ -331,14 +388,26 @@ class _CallPlan:
         e, n = self.n_env, self.n_agents
         k = self._nb_order.size
         nb = -(-2 * e * n // 8)
-        buf = np.zeros(PLAN_HEADER + k + ni + 3 * e * n + nf + nb, dtype=np.int64)
+        nt = -(-e * n // 8)
+        buf = np.zeros(PLAN_HEADER + k + ni + 3 * e * n + nf + nb + e + 1 + nt, dtype=np.int64)
         buf[:PLAN_HEADER] = (e, n, nf, ni, nb)
         buf[PLAN_HEADER : PLAN_HEADER + k] = self._nb_order
+        buf[buf.size - nt :].view(np.bool_)[:] = True
         self._nb_order = buf[PLAN_HEADER : PLAN_HEADER + k]
         self.buf = buf
+        if self.plain is not None:
+            _plain_calls[self.shape] = (self.plain, buf, self.shape)
+
+    def set_plain(self) -> None:
+        """Compile (or load) :attr:`plain` and list it for :func:`orca_velocities`' common
+        call (``_plain_calls``)."""
+        self.plain = _kernel(self.single, plain=True)
+        _plain_calls[self.shape] = (self.plain, self.buf, self.shape)
 
 
 _plans: dict[tuple, _CallPlan] = {}
+_plain_calls: dict[tuple, tuple] = {}
+"""``(plain, buf, shape)`` of the plans in ``_plans`` that have a plain kernel, by shape."""
 
 
 def _new_plan(shape: tuple) -> _CallPlan:
@@ -349,7 +418,7 @@ def _new_plan(shape: tuple) -> _CallPlan:
     if plan is None:
         plan = _CallPlan(shape)
         if len(_plans) >= _MAX_PLANS:
-            _plans.pop(next(iter(_plans)))
+            _plain_calls.pop(_plans.pop(next(iter(_plans))).shape, None)
         _plans[shape] = plan
     return plan
 
@@ -504,29 +573,74 @@ def _velocities_single(
     )  # fmt: skip
 
 
-def _signature(single: bool):
+@njit(cache=True, inline="always", error_model="numpy")
+def _plain_arguments(buf):
+    """``(env_layout, alpha, mask)`` for a call without masks and responsibilities: views of
+    the last words of a :class:`_CallPlan`'s ``buf`` (``E`` zeros, one zero ``(1, 1, 1)``,
+    ``(E, N)`` bools True)."""
+    e = buf[0]
+    n = buf[1]
+    nt = -(-e * n // 8)
+    o = buf.size - nt - 1 - e
+    env_layout = buf[o : o + e]
+    alpha = buf[o + e : o + e + 1].view(np.float64).reshape((1, 1, 1))
+    mask = buf[o + e + 1 :].view(np.bool_)[: e * n].reshape((e, n))
+    return env_layout, alpha, mask
+
+
+def _velocities_plain(pos, vel, pref, radii, speeds, params_f, obs_buf, buf, out):
+    """:func:`_velocities_core` on ``(E, N, ...)`` agent arrays without masks and
+    responsibilities (:func:`_plain_arguments`; compiled by :func:`_kernel`)."""
+    env_layout, alpha, mask = _plain_arguments(buf)
+    return _velocities_core(
+        pos, vel, pref, radii, speeds, alpha, mask, mask, False, env_layout, params_f, obs_buf,
+        buf, out,
+    )  # fmt: skip
+
+
+def _velocities_plain_single(pos, vel, pref, radii, speeds, params_f, obs_buf, buf, out):
+    """:func:`_velocities_plain` for one env: ``(N, ...)`` agent arrays."""
+    env_layout, alpha, mask = _plain_arguments(buf)
+    return _velocities_core(
+        pos[None], vel[None], pref[None], radii[None], speeds[None], alpha, mask, mask, False,
+        env_layout, params_f, obs_buf, buf, out[None],
+    )  # fmt: skip
+
+
+def _signature(single: bool, plain: bool = False):
     """The one signature :func:`_kernel` compiles: C-contiguous writeable arrays."""
     f1, f2, f3 = types.float64[::1], types.float64[:, ::1], types.float64[:, :, ::1]
     b1, b2 = types.boolean[::1], types.boolean[:, ::1]
     i1 = types.int64[::1]
     vec, per_agent, pair, mask = (f2, f1, f2, b1) if single else (f3, f2, f3, b2)
+    if plain:
+        return types.float64(vec, vec, vec, per_agent, per_agent, f1, i1, i1, vec)
     return types.float64(
         vec, vec, vec, per_agent, per_agent, pair, mask, mask, types.boolean, i1, f1, i1, i1, vec
     )
 
 
-_kernels: dict[bool, object] = {}
+_PY_FUNCS = {
+    (True, False): _velocities_single,
+    (False, False): _velocities_core.py_func,
+    (True, True): _velocities_plain_single,
+    (False, True): _velocities_plain,
+}
+_kernels: dict[tuple[bool, bool], object] = {}
 
 
-def _kernel(single: bool):
+def _kernel(single: bool, plain: bool = False):
     """The compiled entry for one env (:func:`_velocities_single`) or for a batch
-    (:func:`_velocities_core`), compiled for :func:`_signature` alone on first use: arguments
-    of other types raise TypeError instead of compiling anew."""
-    kernel = _kernels.get(single)
+    (:func:`_velocities_core`), or, ``plain``, for calls without masks and responsibilities
+    (:func:`_velocities_plain_single`, :func:`_velocities_plain`), compiled for
+    :func:`_signature` alone on first use: arguments of other types raise TypeError instead
+    of compiling anew."""
+    key = (single, plain)
+    kernel = _kernels.get(key)
     if kernel is None:
-        py_func = _velocities_single if single else _velocities_core.py_func
-        kernel = njit([_signature(single)], cache=True, error_model="numpy")(py_func)
-        _kernels[single] = kernel
+        sig = _signature(single, plain)
+        kernel = njit([sig], cache=True, error_model="numpy")(_PY_FUNCS[key])
+        _kernels[key] = kernel
     return kernel
 
 
