@@ -93,6 +93,7 @@ def register(subparsers: Any) -> None:
                    help="episode seed list: the test seeds, or the validation seeds (choosing "
                         "among checkpoints without looking at the test seeds)")  # fmt: skip
     p.add_argument("--envs", type=int, default=16, help="sub-envs stepped together")
+    _add_runner(p)
     p.add_argument("--out", default=None, help="directory for episodes.csv, config.yaml, summary")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run_eval)
@@ -170,40 +171,59 @@ def run_tables(args: argparse.Namespace) -> int:
     return 0
 
 
-def _policy(args: argparse.Namespace, cfg: EnvConfig):
-    """The policy and the env config to run it in (a HERO model keeps its observation)."""
+def _method(args: argparse.Namespace, cfg: EnvConfig):
+    """The method of ``--policy`` as a :class:`heronav.bench.runners.MethodSpec`."""
+    from heronav.bench.runners import MethodSpec
+
     if args.policy == "hero":
-        from heronav.policies.lookahead import HeroPolicy, load_checkpoint, shipped_checkpoint
+        from heronav.policies.lookahead import shipped_checkpoint
 
         path = args.checkpoint or shipped_checkpoint(cfg.scenario.kind, args.variant)
-        model, trained_cfg, _ = load_checkpoint(path)
-        # The evaluation's env, with the observation leaves the model was trained on; the
-        # policy's lookahead keeps the reward it was trained with (the table's AR uses the
-        # env's reward, the same for every method).
-        cfg = cfg.replace(observation=trained_cfg.observation)
-        policy = HeroPolicy(
-            model, cfg.replace(reward=trained_cfg.reward), true_futures=args.true_futures
-        )
-        return policy, cfg
+        opts = (("true_futures", True),) if args.true_futures else ()
+        return MethodSpec("hero", checkpoint=str(path), options=opts)
     if args.true_futures:
         raise SystemExit("--true-futures: only for --policy hero")
-    from heronav.policies import make_policy
+    opts = [("responsibility", args.responsibility)]
+    if args.time_horizon_obst is not None:
+        opts.append(("time_horizon_obst", args.time_horizon_obst))
+    return MethodSpec(args.policy, options=tuple(opts))
 
-    kw = {} if args.time_horizon_obst is None else {"time_horizon_obst": args.time_horizon_obst}
-    return make_policy(args.policy, responsibility=args.responsibility, **kw), cfg
+
+def _policy(args: argparse.Namespace, cfg: EnvConfig):
+    """The policy and the env config to run it in (a HERO model keeps its observation)."""
+    return _method(args, cfg).build(cfg)
 
 
 def run_eval(args: argparse.Namespace) -> int:
     """Evaluate; print the table (or JSON); write rows and the resolved config to ``--out``."""
-    from heronav.evaluation import evaluate, format_table, summarize, write_rows
-    from heronav.evaluation.seeds import episode_seeds
+    from heronav.bench.runners import run_episodes
+    from heronav.evaluation import format_table, summarize, write_rows
 
     cfg = _config(args)
-    seeds = episode_seeds(args.seeds, args.episodes, args.seed)
-    policy, cfg = _policy(args, cfg)
-    rows = evaluate(
-        policy, cfg, seeds, n_env=args.envs, progress=not args.json, first_episode=args.seed
-    )
+    method = _method(args, cfg)
+    bar = None
+    if not args.json:
+        from tqdm import tqdm
+
+        bar = tqdm(total=args.episodes, desc=f"eval {args.policy}", unit="ep")
+    try:
+        rows = run_episodes(
+            method,
+            cfg,
+            args.seeds,
+            args.seed,
+            args.episodes,
+            backend=args.backend,
+            workers=args.workers,
+            chunk=args.chunk,
+            n_env=args.envs,
+            ray_address=args.ray_address,
+            on_chunk=None if bar is None else bar.update,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    cfg = method.build(cfg)[1] if method.kind == "hero" else cfg
     s = summarize(rows)
     if args.out:
         out = Path(args.out)
