@@ -11,6 +11,7 @@ from typing import Any
 
 import torch
 
+from heronav.common.errors import FileFormatError
 from heronav.common.files import atomic_file
 
 
@@ -29,8 +30,8 @@ def load_torch(path: str | Path, *, keys: tuple[str, ...] = ()) -> Any:
 
     Raises:
         FileNotFoundError: ``path`` is not a file (the message names it).
-        ValueError: the file is not a readable torch file, or lacks one of ``keys`` (the
-            message names the file).
+        FileFormatError: (a ``ValueError``) the file is not a readable torch file, or lacks
+            one of ``keys`` (the message names the file).
     """
     path = Path(path)
     if not path.is_file():
@@ -38,9 +39,13 @@ def load_torch(path: str | Path, *, keys: tuple[str, ...] = ()) -> Any:
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # noqa: BLE001 - a corrupt file names itself
-        raise ValueError(f"{path}: not a readable torch file ({exc})") from exc
+        why = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        why = why.split(". ")[0].rstrip(".")  # torch appends paragraphs of advice
+        raise FileFormatError(f"{path}: not a readable torch file ({why})") from exc
     if keys:
         missing = [k for k in keys if not isinstance(payload, dict) or k not in payload]
         if missing:
-            raise ValueError(f"{path}: the payload lacks {missing} (expected keys {list(keys)})")
+            raise FileFormatError(
+                f"{path}: the payload lacks {missing} (expected keys {list(keys)})"
+            )
     return payload

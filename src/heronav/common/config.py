@@ -11,6 +11,7 @@ against the range of :func:`bounded` fields; ``from_dict`` rejects unknown keys;
 from __future__ import annotations
 
 import dataclasses
+import errno
 import math
 import types
 import typing
@@ -20,11 +21,13 @@ from typing import Any, Literal, get_args, get_origin
 
 import yaml
 
+from heronav.common.errors import UserInputError, yaml_problem
 from heronav.common.files import write_atomic
 
 
-class ConfigError(ValueError):
-    """A config key or value is not allowed; the message names the key and the allowed values."""
+class ConfigError(UserInputError):
+    """A config key or value is not allowed; the message names the key and the allowed values
+    (and the file, for :meth:`ConfigBase.from_yaml` of a file). A ``ValueError``."""
 
 
 def _check_value(owner: str, name: str, tp: Any, value: Any) -> Any:
@@ -142,13 +145,39 @@ class ConfigBase:
 
     @classmethod
     def from_yaml(cls, path_or_text: str | Path) -> Any:
-        """Load from a YAML file path or YAML text."""
-        p = Path(path_or_text) if not str(path_or_text).lstrip().startswith("{") else None
-        if p is not None and "\n" not in str(path_or_text) and p.exists():
-            text = p.read_text()
+        """Load from a YAML file path or YAML text.
+
+        A single line that names an existing file, or ends in ``.yaml``/``.yml``, is a path;
+        anything else is YAML text.
+
+        Raises:
+            FileNotFoundError: the path names no file.
+            ConfigError: the YAML is invalid or not a mapping, or a key or value is not allowed;
+                the message starts with the file.
+        """
+        src = str(path_or_text)
+        p = Path(src) if "\n" not in src and not src.lstrip().startswith("{") else None
+        if p is not None and (p.exists() or p.suffix in (".yaml", ".yml")):
+            if not p.exists():
+                raise FileNotFoundError(errno.ENOENT, "no such file (expected a YAML config)", src)
+            text, where = p.read_text(), f"{p}: "
         else:
-            text = str(path_or_text)
-        return cls.from_dict(yaml.safe_load(text) or {})
+            text, where = src, ""
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as err:
+            raise ConfigError(f"{where or 'YAML text: '}{yaml_problem(err)}") from err
+        if data is not None and not isinstance(data, dict):
+            raise ConfigError(
+                f"{where}{cls.__name__}: expected a mapping of its fields, "
+                f"got {type(data).__name__}"
+            )
+        try:
+            return cls.from_dict(data or {})
+        except ConfigError as err:
+            if not where:
+                raise
+            raise ConfigError(f"{where}{err}") from err
 
 
 def _plain(v: Any) -> Any:

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 import time
 
 import numpy as np
+
+from heronav.common.errors import command, nonnegative_int, positive_float, positive_int, user_input
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -26,9 +27,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     which.add_argument("name", nargs="?", help="a shipped layout name")
     which.add_argument("--r2v", metavar="FILE", help="an R2V annotation file")
     which.add_argument("--semantic", metavar="FILE", help="a .npy semantic map")
-    show.add_argument("--resolution", type=float, default=0.05, help="--semantic cell side [m]")
-    show.add_argument("--px-per-m", type=float, default=None, help="--r2v image scale")
-    show.add_argument("--paths", type=int, default=6, help="number of sample geodesic paths")
+    show.add_argument(
+        "--resolution", type=positive_float, default=0.05, help="--semantic cell side [m]"
+    )
+    show.add_argument("--px-per-m", type=positive_float, default=None, help="--r2v image scale")
+    show.add_argument(
+        "--paths", type=nonnegative_int, default=6, help="number of sample geodesic paths"
+    )
     show.add_argument("--seed", type=int, default=0, help="seed of the sample paths")
     show.add_argument("--out", required=True, metavar="FILE.png", help="output PNG")
     show.set_defaults(func=_show)
@@ -40,11 +45,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     build.add_argument("--source", choices=("procthor", "r2v"), help="only this source")
     build.add_argument("--split", choices=("train", "val", "test"), help="only this split")
     build.add_argument(
-        "--workers", type=int, default=1, help="processes building in parallel (default 1)"
+        "--workers", type=positive_int, default=1, help="processes building in parallel (default 1)"
     )
     build.set_defaults(func=_build_cache)
 
 
+@command
 def _list(args: argparse.Namespace) -> int:
     from heronav.layouts.registry import catalog, layout_names, split_of
 
@@ -59,6 +65,7 @@ def _list(args: argparse.Namespace) -> int:
     return 0
 
 
+@command
 def _show(args: argparse.Namespace) -> int:
     from heronav.layouts.attractors import attractors
     from heronav.layouts.r2v import load_r2v_file
@@ -68,16 +75,13 @@ def _show(args: argparse.Namespace) -> int:
     from heronav.layouts.sampling import sample_start_goal
     from heronav.layouts.semantic_maps import load_semantic_map
 
-    try:
+    with user_input():  # the loaders' ValueErrors name the file or the layout
         if args.r2v:
             lay = load_r2v_file(args.r2v, px_per_m=args.px_per_m)
         elif args.semantic:
             lay = load_semantic_map(args.semantic, args.resolution)
         else:
             lay = load_layout(args.name)
-    except (ValueError, OSError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
     rng = np.random.default_rng(args.seed)
     paths = []
     for _ in range(args.paths):
@@ -106,6 +110,7 @@ def _warm(name: str) -> tuple[str, bool, float]:
     return name, built, time.perf_counter() - t0
 
 
+@command
 def _build_cache(args: argparse.Namespace) -> int:
     from heronav.layouts.cache import cache_dir
     from heronav.layouts.registry import layout_names, splits

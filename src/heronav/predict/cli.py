@@ -9,11 +9,13 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
-import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from heronav.common.errors import UserInputError, command, nonnegative_int, positive_int, user_input
+
 if TYPE_CHECKING:
+    from heronav.predict.config import PredictorTrainConfig
     from heronav.predict.datasets import DatasetSource
     from heronav.predict.windows import TrajectoryWindows
 
@@ -34,8 +36,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="eth_ucy: held-out scene or 'all' (one run each); sim: crowd, layouts or 'all' "
         "(one run on both)",
     )
-    t.add_argument("--epochs", type=int, default=None, help="override PredictorTrainConfig.epochs")
-    t.add_argument("--seed", type=int, default=None, help="override PredictorTrainConfig.seed")
+    t.add_argument(
+        "--epochs", type=positive_int, default=None, help="override PredictorTrainConfig.epochs"
+    )
+    t.add_argument(
+        "--seed", type=nonnegative_int, default=None, help="override PredictorTrainConfig.seed"
+    )
     t.add_argument("--config", default=None, help="YAML file of PredictorTrainConfig fields")
     t.add_argument("--out", default=DEFAULT_RUNS, help="runs root; a run is OUT/DATASET/SCENE")
     t.add_argument(
@@ -49,7 +55,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     e.add_argument(
         "--test-scene", default="all", help="eth_ucy: eth ... zara2; sim: crowd, layouts; or all"
     )
-    e.add_argument("--samples", type=int, default=20, help="K of best-of-K")
+    e.add_argument("--samples", type=positive_int, default=20, help="K of best-of-K")
     e.add_argument("--seed", type=int, default=0, help="sampling seed")
     e.add_argument(
         "--weights",
@@ -63,47 +69,34 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     e.set_defaults(func=_eval)
 
 
-def _fail(msg: str) -> int:
-    print(f"heronav predict: error: {msg}", file=sys.stderr)
-    return 2
-
-
+@command
 def _train(args: argparse.Namespace) -> int:
-    import yaml
-
     from heronav.predict.config import PredictorTrainConfig
     from heronav.predict.datasets import get_source, training_runs
     from heronav.predict.predictor import weights_dir
     from heronav.predict.train import train
 
-    try:
+    with user_input():  # unknown dataset or scene
         source = get_source(args.dataset)
         scenes = training_runs(source, args.test_scene)
-        data = yaml.safe_load(Path(args.config).read_text()) if args.config else {}
-        if args.epochs is not None:
-            data["epochs"] = args.epochs
-        if args.seed is not None:
-            data["seed"] = args.seed
-        cfg = PredictorTrainConfig.from_dict(data or {})
-    except (ValueError, OSError) as exc:
-        return _fail(str(exc))
+    cfg = PredictorTrainConfig.from_yaml(args.config) if args.config else PredictorTrainConfig()
+    overrides = {"epochs": args.epochs, "seed": args.seed}
+    cfg = cfg.replace(**{k: v for k, v in overrides.items() if v is not None})
     m = cfg.model
     for scene in scenes:
         run = Path(args.out) / source.name / scene
+        _check_run_config(run, cfg)
         tr = source.load(scene, "train", obs_len=m.obs_len, pred_len=m.pred_len)
         va = source.load(scene, "val", obs_len=m.obs_len, pred_len=m.pred_len)
         print(f"{source.name}/{scene}: {len(tr)} train windows, {len(va)} val windows -> {run}")
-        try:
-            train(
-                tr,
-                va,
-                cfg,
-                run,
-                progress=not args.no_progress,
-                meta={"dataset": source.name, "test_scene": scene, "dt_s": source.dt_s},
-            )
-        except ValueError as exc:
-            return _fail(str(exc))
+        train(
+            tr,
+            va,
+            cfg,
+            run,
+            progress=not args.no_progress,
+            meta={"dataset": source.name, "test_scene": scene, "dt_s": source.dt_s},
+        )
         if args.ship:
             one = source.one_model and scene == "all"
             dst = weights_dir() / (f"{source.name}.pt" if one else f"{source.name}_{scene}.pt")
@@ -112,16 +105,29 @@ def _train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_run_config(run: Path, cfg: PredictorTrainConfig) -> None:
+    """A run folder that holds another config is the user's mistake (as ``train`` finds, but
+    before any data is loaded)."""
+    from heronav.predict.config import PredictorTrainConfig
+
+    path = run / "config.yaml"
+    if path.is_file() and PredictorTrainConfig.from_yaml(path) != cfg:
+        raise UserInputError(
+            f"{path}: the run folder holds a different config; use a new --out folder"
+        )
+
+
 def _weights_for(args: argparse.Namespace, source: DatasetSource, scene: str) -> Path:
     from heronav.predict.predictor import weights_path
 
     dataset, one = source.name, source.one_model
     if args.weights is None:
-        return weights_path(dataset if one else scene, dataset)
+        with user_input():  # shipped weights missing
+            return weights_path(dataset if one else scene, dataset)
     root = Path(args.weights)
     if root.suffix == ".pt":
         if not root.is_file():
-            raise ValueError(f"--weights {root}: no such file")
+            raise UserInputError(f"--weights {root}: no such file")
         return root
     cands = [root / scene / "best.pt", root / f"{dataset}_{scene}.pt"]
     if one:
@@ -129,7 +135,10 @@ def _weights_for(args: argparse.Namespace, source: DatasetSource, scene: str) ->
     for cand in cands:
         if cand.exists():
             return cand
-    raise ValueError(f"no weights for {dataset}/{scene} under {root}")
+    raise UserInputError(
+        f"--weights {root}: no weights for {dataset}/{scene} (expected one of "
+        f"{[str(c) for c in cands]})"
+    )
 
 
 def _test_windows(
@@ -155,32 +164,30 @@ def _test_windows(
     return resample_windows(full, source.dt_s, dt_s, obs_len, pred_len)
 
 
+@command
 def _eval(args: argparse.Namespace) -> int:
     from heronav.predict.datasets import get_source, resolve_scenes
     from heronav.predict.evaluate import evaluate
     from heronav.predict.train import load_meta, load_weights
 
-    try:
+    with user_input():  # unknown dataset or scene
         source = get_source(args.dataset)
         scenes = resolve_scenes(source, args.test_scene)
-        if args.samples < 1:
-            raise ValueError(f"--samples {args.samples}: expected >= 1")
-        results = {}
-        for scene in scenes:
-            path = _weights_for(args, source, scene)
-            model = load_weights(path)
-            dt_s = float(load_meta(path).get("dt_s", source.dt_s))
-            c = model.config
+    results = {}
+    for scene in scenes:
+        path = _weights_for(args, source, scene)
+        model = load_weights(path)
+        dt_s = float(load_meta(path).get("dt_s", source.dt_s))
+        c = model.config
+        with user_input():  # test windows the model's step cannot be resampled to
             test = _test_windows(source, scene, c.obs_len, c.pred_len, dt_s, args.json)
-            results[scene] = evaluate(
-                model,
-                test,
-                num_samples=args.samples,
-                seed=args.seed,
-                shared_noise=args.shared_noise,
-            ).to_dict()
-    except ValueError as exc:
-        return _fail(str(exc))
+        results[scene] = evaluate(
+            model,
+            test,
+            num_samples=args.samples,
+            seed=args.seed,
+            shared_noise=args.shared_noise,
+        ).to_dict()
     keys = ("ade", "fde", "ade_ml", "fde_ml", "ade_cv", "fde_cv")
     avg = {k: sum(r[k] for r in results.values()) / len(results) for k in keys}
     if args.json:
