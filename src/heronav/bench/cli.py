@@ -15,12 +15,31 @@ from heronav.sim import EnvConfig, crowd_preset
 
 
 def _config(args: argparse.Namespace) -> EnvConfig:
+    layouts_dir = getattr(args, "layouts", None)
+    if layouts_dir is not None and args.scenario == "crowd":
+        raise SystemExit("--layouts: runs crowd+env in the folder's layouts; drop --scenario crowd")
+    if layouts_dir is not None and args.split:
+        raise SystemExit("--layouts: the folder's layouts replace the split; drop --split")
     if getattr(args, "config", None):
         cfg = EnvConfig.from_yaml(args.config)
-    elif args.scenario == "crowd":
-        cfg = crowd_preset(5, args.crowd_rule)
-    else:
+        if layouts_dir is not None and cfg.scenario.kind == "crowd":
+            raise SystemExit(f"--layouts: {args.config} is a 'crowd' config (no layouts)")
+    elif layouts_dir is not None:
+        cfg = EnvConfig()
+    elif args.scenario == "crowd+env":
         cfg = EnvConfig().replace(scenario={"split": _split(args)})
+    else:
+        cfg = crowd_preset(5, args.crowd_rule)
+    if layouts_dir is not None:
+        from heronav.layouts import load_layout, user_layout_names
+
+        try:  # every file is read now (and cached), so a bad one stops the run before it starts
+            names = user_layout_names(layouts_dir)
+            for name in names:
+                load_layout(name)
+        except ValueError as err:
+            raise SystemExit(f"--layouts: {err}") from None
+        cfg = cfg.replace(scenario={"kind": "crowd+env", "split": "", "layouts": names})
     if args.humans is not None:
         cfg = cfg.replace(
             scenario={
@@ -49,12 +68,17 @@ def _add_common(p: argparse.ArgumentParser) -> None:
                    help="hero: a checkpoint (default: the shipped model)")  # fmt: skip
     p.add_argument("--variant", choices=["l", "g"], default="l",
                    help="hero without --checkpoint: the shipped -l or -g model")  # fmt: skip
-    p.add_argument("--scenario", choices=["crowd", "crowd+env"], default="crowd")
+    p.add_argument("--scenario", choices=["crowd", "crowd+env"], default=None,
+                   help="open space (crowd, the default) or layouts (crowd+env)")  # fmt: skip
     p.add_argument("--crowd-rule", choices=["circle_crossing", "square_crossing"],
                    default="circle_crossing")  # fmt: skip
     p.add_argument("--split", choices=["train", "val", "test"], default=None,
                    help="crowd+env: layouts of this split (default: val with --seeds val, "
                         "else test)")  # fmt: skip
+    p.add_argument("--layouts", default=None, metavar="DIR",
+                   help="crowd+env in the user's layouts of DIR instead of a split: R2V plans "
+                        "(.txt), ProcTHOR houses (.json), semantic maps (.npy with a <stem>.yaml "
+                        "holding resolution_m); see docs/layouts.md")  # fmt: skip
     p.add_argument("--humans", type=int, default=None,
                    help="crowd size (crowd+env: capped by --humans-per-m2)")  # fmt: skip
     p.add_argument("--humans-per-m2", type=float, default=None,

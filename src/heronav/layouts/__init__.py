@@ -1,5 +1,6 @@
 """Furnished domestic layouts (paper sections 3, 4.2): sources -> ``Layout``, spatial queries and
-robot views. Imports only ``heronav.geometry`` (and numpy, OpenCV, scikit-image, shapely).
+robot views. Imports only ``heronav.geometry`` (and numpy, OpenCV, scikit-image, shapely; PyYAML
+for the sidecars of user layouts).
 """
 
 from heronav.layouts.attractors import Attractors, attractors, sample_pedestrian_goal
@@ -15,7 +16,13 @@ from heronav.layouts.categories import (
 from heronav.layouts.layout import RESOLUTION_M, Layout, build_layout
 from heronav.layouts.procthor import load_procthor, load_procthor_file
 from heronav.layouts.r2v import load_r2v, load_r2v_file
-from heronav.layouts.registry import layout_names, load_layout, split_of, splits
+from heronav.layouts.registry import (
+    layout_names,
+    load_layout,
+    split_of,
+    splits,
+    user_layout_names,
+)
 from heronav.layouts.routing import (
     UnreachableError,
     geodesic_distance_field,
@@ -62,4 +69,5 @@ __all__ = [
     "semantic_to_layout",
     "split_of",
     "splits",
+    "user_layout_names",
 ]

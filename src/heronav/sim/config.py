@@ -115,7 +115,9 @@ class ScenarioConfig(ConfigBase):
     square_width_m: float = bounded(10.0, 0.1)
     """``crowd``: square_crossing side."""
     layouts: tuple[str, ...] = ("procthor/house_100",)
-    """``crowd+env``: explicit layout names; used when ``split`` is empty."""
+    """``crowd+env``: explicit layout names; used when ``split`` is empty. Shipped names
+    (``heronav layouts list``) or user layouts ``file:<absolute path>[#<index>]``
+    (``heronav.layouts.registry.user_layout_names``; ``heronav eval --layouts DIR``)."""
     split: Literal["", "train", "val", "test"] = ""
     """``crowd+env``: take the layouts of this split instead of ``layouts``."""
     max_layouts: int = bounded(0, 0)
