@@ -236,7 +236,7 @@ def test_eval_config_missing(files, capsys):
 def test_eval_negative_humans(capsys):
     code, err = _run(["eval", "--humans", "-1", "--json"], capsys)
     assert code == 2
-    _error_line(err, "n_humans", "-1")
+    _argparse_error(err, "heronav eval", "--humans", "-1")
 
 
 def test_eval_corrupt_checkpoint(files, capsys):
@@ -259,22 +259,22 @@ def test_eval_true_futures_without_hero(capsys):
     _error_line(err, "--true-futures")
 
 
-@pytest.mark.xfail(
-    raises=ValueError,
-    strict=True,
-    reason="bench/cli.py: --episodes needs type=positive_int (runners raise a plain ValueError)",
-)
 def test_eval_negative_episodes(capsys):
     code, err = _run(["eval", "--episodes", "-3", "--json"], capsys)
     assert code == 2
-    assert "--episodes" in err and "-3" in err
+    _argparse_error(err, "heronav eval", "--episodes", "-3")
 
 
-@pytest.mark.xfail(
-    raises=ValueError,
-    strict=True,
-    reason="policies/hero_checkpoint.py: 'not a HERO checkpoint' is a plain ValueError",
-)
+def test_eval_crowd_that_cannot_fit(tmp_path, capsys):
+    from heronav.sim import crowd_preset
+
+    cfg = tmp_path / "tiny.yaml"
+    crowd_preset(8).replace(scenario={"circle_radius_m": 0.5}).to_yaml(cfg)
+    code, err = _run(["eval", "--config", cfg, "--episodes", "1", "--json"], capsys)
+    assert code == 2
+    _error_line(err, "n_humans", "no room for 8 humans")
+
+
 def test_eval_checkpoint_of_another_format(tmp_path, capsys):
     from heronav.common.checkpoints import save_torch
 
@@ -301,7 +301,14 @@ def test_render_true_futures(capsys):
 def test_bench_tables_zero_episodes(tmp_path, capsys):
     code, err = _run(["bench", "tables", "--episodes", "0", "--out", tmp_path], capsys)
     assert code == 2
-    _error_line(err, "--episodes", "got 0")
+    _argparse_error(err, "heronav bench tables", "--episodes", "got 0")
+
+
+def test_bench_tables_unknown_method(tmp_path, capsys):
+    argv = ["bench", "tables", "--table", "1", "--methods", "NOPE", "--out", tmp_path]
+    code, err = _run(argv, capsys)
+    assert code == 2
+    _error_line(err, "--methods", "NOPE", "ORCA*")
 
 
 def test_bench_tables_unknown_table(capsys):
@@ -325,15 +332,10 @@ def test_demo_corrupt_shipped_model(monkeypatch, tmp_path, capsys):
     _error_line(err, tmp_path / "hero-l-crowd.pt", "not a readable torch file")
 
 
-@pytest.mark.xfail(
-    raises=ValueError,
-    strict=True,
-    reason="bench/cli.py: --episodes needs type=positive_int (episode_seeds raises a ValueError)",
-)
 def test_demo_negative_episodes(capsys):
     code, err = _run(["demo", "--episodes", "-3"], capsys)
     assert code == 2
-    assert "--episodes" in err and "-3" in err
+    _argparse_error(err, "heronav demo", "--episodes", "-3")
 
 
 def test_train_missing_config(files, capsys):

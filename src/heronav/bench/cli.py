@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from heronav.common.errors import nonnegative_int, positive_int
 from heronav.policies.orca_star import PLANNER_HORIZON_OBST_S
 from heronav.sim import EnvConfig, crowd_preset
 
@@ -79,12 +80,12 @@ def _add_common(p: argparse.ArgumentParser) -> None:
                    help="crowd+env in the user's layouts of DIR instead of a split: R2V plans "
                         "(.txt), ProcTHOR houses (.json), semantic maps (.npy with a <stem>.yaml "
                         "holding resolution_m); see docs/layouts.md")  # fmt: skip
-    p.add_argument("--humans", type=int, default=None,
+    p.add_argument("--humans", type=nonnegative_int, default=None,
                    help="crowd size (crowd+env: capped by --humans-per-m2)")  # fmt: skip
     p.add_argument("--humans-per-m2", type=float, default=None,
                    help="crowd+env: crowd cap per m² of free floor (default 0.2; 0: exactly "
                         "--humans)")  # fmt: skip
-    p.add_argument("--max-steps", type=int, default=None, help="truncation (default 50)")
+    p.add_argument("--max-steps", type=positive_int, default=None, help="truncation (default 50)")
     p.add_argument(
         "--responsibility",
         type=float,
@@ -111,12 +112,12 @@ def register(subparsers: Any) -> None:
     """Add ``eval`` and ``render`` to the ``heronav`` command line."""
     p = subparsers.add_parser("eval", help="evaluate a classical policy on the test seeds")
     _add_common(p)
-    p.add_argument("--episodes", type=int, default=500)
-    p.add_argument("--seed", type=int, default=0, help="first episode index")
+    p.add_argument("--episodes", type=positive_int, default=500)
+    p.add_argument("--seed", type=nonnegative_int, default=0, help="first episode index")
     p.add_argument("--seeds", choices=["test", "val"], default="test",
                    help="episode seed list: the test seeds, or the validation seeds (choosing "
                         "among checkpoints without looking at the test seeds)")  # fmt: skip
-    p.add_argument("--envs", type=int, default=16, help="sub-envs stepped together")
+    p.add_argument("--envs", type=positive_int, default=16, help="sub-envs stepped together")
     _add_runner(p)
     p.add_argument("--out", default=None, help="directory for episodes.csv, config.yaml, summary")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -124,18 +125,18 @@ def register(subparsers: Any) -> None:
 
     r = subparsers.add_parser("render", help="record one episode as GIF/MP4 and a figure")
     _add_common(r)
-    r.add_argument("--seed", type=int, default=0,
+    r.add_argument("--seed", type=nonnegative_int, default=0,
                    help="test episode index: the episode of that index in `heronav eval`'s "
                         "table (its seed and, in layouts, its layout)")  # fmt: skip
     r.add_argument("--out", default="episode.gif", help=".gif or .mp4; a .png figure beside it")
-    r.add_argument("--fps", type=int, default=4)
+    r.add_argument("--fps", type=positive_int, default=4)
     r.set_defaults(func=run_render)
 
     b = subparsers.add_parser("bench", help="the benchmark: protocol v2 tables")
     bsub = b.add_subparsers(dest="bench_command", metavar="BENCH_COMMAND")
     t = bsub.add_parser("tables", help="regenerate Tables 1-3 from checkpoints (protocol v2)")
     t.add_argument("--table", choices=["1", "2", "3", "all"], default="all")
-    t.add_argument("--episodes", type=int, default=None,
+    t.add_argument("--episodes", type=positive_int, default=None,
                    help="test episodes per cell (default: the protocol's 1,000)")  # fmt: skip
     _add_runner(t)
     t.add_argument("--out", default="results", help="folder for tables.md, cells.csv, ...")
@@ -148,7 +149,7 @@ def register(subparsers: Any) -> None:
     b.set_defaults(func=lambda args: b.print_help() or 0)
 
     d = subparsers.add_parser("demo", help="shipped models and baselines on the crowd test seeds")
-    d.add_argument("--episodes", type=int, default=100)
+    d.add_argument("--episodes", type=positive_int, default=100)
     d.add_argument("--out", default="demo", help="directory for the recorded HERO episode")
     d.set_defaults(func=run_demo)
 
@@ -158,10 +159,10 @@ def _add_runner(p: argparse.ArgumentParser) -> None:
 
     p.add_argument("--backend", choices=list(BACKENDS), default="serial",
                    help="serial, a process pool, or Ray tasks over episode chunks")  # fmt: skip
-    p.add_argument("--workers", type=int, default=1, help="processes / local Ray CPUs")
+    p.add_argument("--workers", type=positive_int, default=1, help="processes / local Ray CPUs")
     p.add_argument("--ray-address", default=None,
                    help="ray: join this cluster (default: start Ray on this machine)")  # fmt: skip
-    p.add_argument("--chunk", type=int, default=CHUNK_EPISODES,
+    p.add_argument("--chunk", type=positive_int, default=CHUNK_EPISODES,
                    help="episodes per chunk (the unit of work of every backend)")  # fmt: skip
 
 
@@ -172,8 +173,6 @@ def run_tables(args: argparse.Namespace) -> int:
 
     which = [1, 2, 3] if args.table == "all" else [int(args.table)]
     episodes = EPISODES if args.episodes is None else int(args.episodes)
-    if episodes < 1:
-        raise SystemExit(f"--episodes: need at least 1, got {episodes}")
     results = tables.compute(
         which,
         episodes=episodes,
@@ -225,6 +224,8 @@ def run_eval(args: argparse.Namespace) -> int:
 
     cfg = _config(args)
     method = _method(args, cfg)
+    # the env config of the run (a HERO model's observation); a bad checkpoint fails here
+    run_cfg = method.build(cfg)[1] if method.kind == "hero" else cfg
     bar = None
     if not args.json:
         from tqdm import tqdm
@@ -247,7 +248,7 @@ def run_eval(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
-    cfg = method.build(cfg)[1] if method.kind == "hero" else cfg
+    cfg = run_cfg
     s = summarize(rows)
     if args.out:
         out = Path(args.out)

@@ -40,6 +40,7 @@ from heronav.bench.protocol import (
     table_cells,
 )
 from heronav.bench.runners import CHUNK_EPISODES, run_episodes
+from heronav.common.errors import UserInputError
 from heronav.common.files import write_atomic
 from heronav.evaluation.metrics import summarize
 
@@ -129,6 +130,8 @@ def compute(
     """Every run of every cell of ``tables``, from the cache or computed (``force``: always
     computed). A cell is computed once even where two tables share it. ``only``: keep the
     methods whose name (``HERO``), name and suffix (``HERO-k``) or label is listed."""
+    if only is not None:
+        _check_methods(only, tables, runs_dir)
     results: list[RunResult] = []
     memo: dict[str, tuple[list[dict[str, Any]], str, float]] = {}
     kw = {} if runs_dir is None else {"runs_dir": runs_dir}
@@ -140,7 +143,7 @@ def compute(
                 continue
             cfg = cell_config(cell)
             for m in methods(cell.setting, table=t, **kw):
-                if only is not None and not {m.name, m.label, m.label.split(" (")[0]} & set(only):
+                if only is not None and not _names(m) & set(only):
                     continue
                 for run in m.runs:
                     res = RunResult(t, cell, m, run)
@@ -186,6 +189,27 @@ def compute(
                     memo[key] = (res.rows, res.source, res.seconds)
     _score(results)
     return results
+
+
+def _names(m: Method) -> set[str]:
+    """What ``--methods`` matches of a method: its name, name-suffix and label."""
+    return {m.name, m.label, m.label.split(" (")[0]}
+
+
+def _check_methods(only: Sequence[str], tables: Sequence[int], runs_dir) -> None:
+    kw = {} if runs_dir is None else {"runs_dir": runs_dir}
+    known: set[str] = set()
+    for t in tables:
+        for cell in table_cells(t):
+            if cell.available:
+                for m in methods(cell.setting, table=t, **kw):
+                    known |= _names(m)
+    unknown = [x for x in only if x not in known]
+    if unknown:
+        raise UserInputError(
+            f"--methods: {', '.join(unknown)} not among the tables' methods "
+            f"({', '.join(sorted(known))})"
+        )
 
 
 def _score(results: list[RunResult]) -> None:

@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from heronav.common.checkpoints import load_torch, save_torch
+from heronav.common.errors import FileFormatError
 from heronav.policies.hero_config import HeroConfig
 from heronav.policies.hero_model import HeroModel
 from heronav.sim import EnvConfig
@@ -48,7 +49,9 @@ def load_checkpoint(path: str | Path) -> tuple[HeroModel, EnvConfig, dict[str, A
     """Read a checkpoint written by :func:`save_checkpoint` (``weights_only=True``)."""
     payload = load_torch(path)
     if not isinstance(payload, dict) or payload.get("format") != "heronav.hero/1":
-        raise ValueError(f"checkpoint: {path} is not a HERO checkpoint (format heronav.hero/1)")
+        raise FileFormatError(
+            f"checkpoint: {path} is not a HERO checkpoint (format heronav.hero/1)"
+        )
     cfg = HeroConfig.from_dict(payload["hero"])
     env_cfg = EnvConfig.from_dict(payload["env"])
     model = HeroModel(cfg, env_cfg)

@@ -10,6 +10,7 @@ import math
 import numpy as np
 from numba import njit
 
+from heronav.common.errors import UserInputError
 from heronav.layouts import (
     Layout,
     UnreachableError,
@@ -105,7 +106,7 @@ def crowdnav_humans(
                 if rule == "circle_crossing"
                 else f"the square of side {square_width_m} m (scenario.square_width_m)"
             )
-            raise ValueError(
+            raise UserInputError(
                 f"n_humans: no room for {n} humans on {where}: {MAX_RESTARTS} placements "
                 f"of {MAX_CANDIDATES} candidates each jammed"
             )
