@@ -63,6 +63,20 @@ def test_eval_draws_the_folders_layouts_k_mod_l(folder, tmp_path, capsys):
     assert scenario["layouts"] == names
 
 
+def test_a_copy_of_the_folder_elsewhere_gives_the_same_episodes(folder, tmp_path, capsys):
+    copy = tmp_path / "elsewhere" / "homes"
+    shutil.copytree(folder, copy)
+    rows = []
+    for d in (folder, copy):
+        out = tmp_path / f"out-{len(rows)}"
+        assert main(["eval", "--policy", "orca", "--layouts", str(d), "--episodes", "3",
+                     "--humans", "3", "--envs", "3", "--out", str(out), "--json"]) == 0  # fmt: skip
+        with open(out / "episodes.csv", newline="") as fh:
+            rows.append([{k: v for k, v in r.items() if k != "layout"} for r in csv.DictReader(fh)])
+    capsys.readouterr()
+    assert rows[0] == rows[1]
+
+
 def test_a_user_file_gives_the_shipped_layout_of_its_source(tmp_path):
     d = tmp_path / "homes"
     d.mkdir()

@@ -100,6 +100,10 @@ def layout_pool(cfg: EnvConfig) -> tuple[str, ...]:
 
 
 def _name_seed(name: str, seed: int) -> int:
+    """The personality seed of layout ``name``; a user layout (``file:<path>[#i]``) is seeded
+    by its file name, not its folder, so a copied folder gives the same episodes."""
+    if name.startswith("file:"):
+        name = "file:" + name[5:].replace("\\", "/").rsplit("/", 1)[-1]
     return int.from_bytes(hashlib.sha256(f"{seed}:{name}".encode()).digest()[:4], "little")
 
 
