@@ -92,12 +92,17 @@ def test_tables_are_cached_resumed_and_list_what_is_missing(bench_cache, tmp_pat
     assert main([*argv, str(tmp_path / "a")]) == 0
     first = capsys.readouterr().out
     assert "runs: 6 computed, 0 from the cache" in first
-    # one cell lost (a run killed before writing it): only that one is computed again
+    # one chunk lost (a run killed before it finished): only that one is computed again
     entries = sorted(bench_cache.glob("*.json"))
-    assert len(entries) == 6
+    assert len(entries) == 12  # 6 runs of 2 chunks (2 + 1 episodes)
+    lost = json.loads(entries[0].read_text())["meta"]
     entries[0].unlink()
     assert main([*argv, str(tmp_path / "b")]) == 0
-    assert "runs: 1 computed, 5 from the cache" in capsys.readouterr().out
+    again = capsys.readouterr().out
+    assert "runs: 1 computed, 5 from the cache" in again
+    n_lost = lost["episodes"][1]
+    assert f"{lost['run']}: computed {n_lost} episodes" in again
+    assert f"(the other {3 - n_lost} from the cache)" in again
     assert main([*argv, str(tmp_path / "c")]) == 0
     assert "runs: 0 computed, 6 from the cache" in capsys.readouterr().out
     a, c = ((tmp_path / d / "cells.csv").read_bytes() for d in "ac")

@@ -1,11 +1,12 @@
-"""The benchmark's results cache: the per-episode rows of one method in one cell.
+"""The benchmark's results cache: the per-episode rows of one method in one cell, one entry
+per chunk of episodes (:mod:`heronav.bench.runners`).
 
 An entry is keyed by what its rows depend on: the method (kind, options, the checkpoint's
 SHA-256), the protocol (:func:`heronav.bench.protocol.protocol_hash`), the cell, the episode
 range and chunking, and the code that produces episodes (the source of the simulator, crowd,
 env, layout, policy, predictor and evaluation packages and of the runners; any edit recomputes).
 Entries live under ``$HERONAV_CACHE/bench`` (:func:`heronav.layouts.cache.cache_root`), one JSON
-file each, written atomically, so that a killed run keeps every cell it finished and a rerun
+file each, written atomically, so that a killed run keeps every chunk it finished and a rerun
 computes only what is missing.
 """
 

@@ -145,6 +145,8 @@ def run_episodes(
     n_env: int = 16,
     ray_address: str | None = None,
     on_chunk: Callable[[int], None] | None = None,
+    cached: Callable[[Chunk], list[dict[str, Any]] | None] | None = None,
+    store: Callable[[Chunk, list[dict[str, Any]]], None] | None = None,
 ) -> list[dict[str, Any]]:
     """Rows of episodes ``start .. start + n - 1`` of ``split`` in episode order.
 
@@ -155,6 +157,9 @@ def run_episodes(
         n_env: sub-envs of a chunk's batched env.
         ray_address: ``ray``: the cluster to join (default: start Ray on this machine).
         on_chunk: called with each finished chunk's episode count (a progress bar).
+        cached: the rows of a chunk computed before, or None (a results cache); those chunks
+            are not run.
+        store: called with each chunk computed here and its rows, as soon as it finishes.
     """
     if backend not in BACKENDS:
         raise ValueError(f"backend: {backend!r} is not one of {list(BACKENDS)}")
@@ -168,13 +173,28 @@ def run_episodes(
         if on_chunk is not None:
             on_chunk(todo[i].n)
 
-    if backend == "serial" or (backend == "process" and workers == 1):
-        for i, c in enumerate(todo):
-            finished(i, run_chunk(c))
+    for i, c in enumerate(todo):
+        rows = None if cached is None else cached(c)
+        if rows is not None:
+            finished(i, rows)
+    left = [i for i in range(len(todo)) if done[i] is None]
+
+    def computed(j: int, rows: list[dict[str, Any]]) -> None:
+        i = left[j]
+        if store is not None:
+            store(todo[i], rows)
+        finished(i, rows)
+
+    run = [todo[i] for i in left]
+    if not run:
+        pass
+    elif backend == "serial" or (backend == "process" and workers == 1):
+        for j, c in enumerate(run):
+            computed(j, run_chunk(c))
     elif backend == "process":
-        _run_processes(todo, workers, finished)
+        _run_processes(run, workers, computed)
     else:
-        _run_ray(todo, workers, ray_address, finished)
+        _run_ray(run, workers, ray_address, computed)
     return [r for rows in done for r in (rows or [])]
 
 

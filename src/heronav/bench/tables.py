@@ -39,7 +39,7 @@ from heronav.bench.protocol import (
     protocol_hash,
     table_cells,
 )
-from heronav.bench.runners import CHUNK_EPISODES, run_episodes
+from heronav.bench.runners import CHUNK_EPISODES, Chunk, MethodSpec, run_episodes
 from heronav.common.errors import UserInputError
 from heronav.common.files import write_atomic
 from heronav.evaluation.metrics import summarize
@@ -141,7 +141,6 @@ def compute(
                 none = Method(cell.setting, "", False, ())
                 results.append(RunResult(t, cell, none, Run(None, None)))
                 continue
-            cfg = cell_config(cell)
             for m in methods(cell.setting, table=t, **kw):
                 if only is not None and not _names(m) & set(only):
                     continue
@@ -155,40 +154,62 @@ def compute(
                     if key in memo:
                         res.rows, res.source, res.seconds = memo[key]
                         continue
-                    rows = None if force else cache.load(key)
                     name = f"{cell.label} {m.label}" + ("" if run.seed is None else f" s{run.seed}")
-                    if rows is not None:
-                        res.rows, res.source = rows, "cache"
-                        log(f"{name}: {len(rows)} episodes from the cache")
-                    else:
-                        bar = _progress(episodes, name, progress)
-                        t0 = time.perf_counter()
-                        try:
-                            rows = run_episodes(
-                                run.spec,
-                                cfg,
-                                SPLIT,
-                                start,
-                                episodes,
-                                backend=backend,
-                                workers=workers,
-                                chunk=chunk,
-                                n_env=n_env,
-                                ray_address=ray_address,
-                                on_chunk=None if bar is None else bar.update,
-                            )
-                        finally:
-                            if bar is not None:
-                                bar.close()
-                        res.seconds = time.perf_counter() - t0
-                        res.rows, res.source = rows, "computed"
-                        meta = {"cell": cell.label, "method": m.label, "seed": run.seed,
-                                "episodes": [start, episodes], "seconds": res.seconds}  # fmt: skip
-                        cache.store(key, rows, meta)
-                        log(f"{name}: computed {len(rows)} episodes in {res.seconds:.0f} s")
+                    res.rows, res.source, res.seconds = _run_cached(
+                        run.spec, cell, name, start, episodes, force=force, progress=progress,
+                        log=log, backend=backend, workers=workers, chunk=chunk, n_env=n_env,
+                        ray_address=ray_address,
+                    )  # fmt: skip
                     memo[key] = (res.rows, res.source, res.seconds)
     _score(results)
     return results
+
+
+def _run_cached(
+    spec: MethodSpec,
+    cell: Cell,
+    name: str,
+    start: int,
+    episodes: int,
+    *,
+    force: bool,
+    progress: bool,
+    log,
+    chunk: int,
+    n_env: int,
+    **runner: Any,
+) -> tuple[list[dict[str, Any]], str, float]:
+    """A run's rows, chunk by chunk from the cache or computed and stored as each chunk
+    finishes (so a killed run loses at most its chunks in flight); ``(rows, source, s)``."""
+
+    def key(c: Chunk) -> str:
+        return cache.cell_key(spec, cell, c.start, c.n, chunk=chunk, n_env=n_env)
+
+    fresh = 0
+
+    def store(c: Chunk, rows: list[dict[str, Any]]) -> None:
+        nonlocal fresh
+        fresh += c.n
+        cache.store(key(c), rows, {"run": name, "episodes": [c.start, c.n]})
+
+    bar = _progress(episodes, name, progress)
+    t0 = time.perf_counter()
+    try:
+        rows = run_episodes(
+            spec, cell_config(cell), SPLIT, start, episodes, chunk=chunk, n_env=n_env,
+            on_chunk=None if bar is None else bar.update,
+            cached=None if force else (lambda c: cache.load(key(c))), store=store, **runner,
+        )  # fmt: skip
+    finally:
+        if bar is not None:
+            bar.close()
+    seconds = time.perf_counter() - t0
+    if fresh == 0:
+        log(f"{name}: {episodes} episodes from the cache")
+        return rows, "cache", seconds
+    rest = "" if fresh == episodes else f" (the other {episodes - fresh} from the cache)"
+    log(f"{name}: computed {fresh} episodes in {seconds:.0f} s{rest}")
+    return rows, "computed", seconds
 
 
 def _names(m: Method) -> set[str]:
