@@ -335,6 +335,8 @@ def markdown(results: Sequence[RunResult], episodes: int) -> str:
         "-k whole layout known in advance.",
     ]
     tables = sorted({r.table for r in results})
+    if 1 in tables:
+        lines += ["", "## Overview: Table 1, SR [95% CI] (SR / ceiling)", "", *overview(results)]
     head = "| method | seed | SR [95% CI] | CO | CP | timeout | AS | AR | SR/ceil. | p |"
     for t in tables:
         lines += ["", f"## {TABLE_TITLES[t]}"]
@@ -370,6 +372,37 @@ def markdown(results: Sequence[RunResult], episodes: int) -> str:
             if missing:
                 lines += ["", "Missing (not run, nothing filled in):", *missing]
     return "\n".join(lines) + "\n"
+
+
+def overview(results: Sequence[RunResult]) -> list[str]:
+    """Table 1 at a glance: one row per computed run, one column per density, ``SR [CI]
+    (SR / ceiling)``; the markdown lines (the README quotes them)."""
+    cells_1 = list(table_cells(1))
+    runs: dict[str, dict[str, RunResult]] = {}
+    for r in results:
+        if r.table == 1 and r.rows:
+            lab = r.method.label + ("" if r.run.seed is None else f", seed {r.run.seed}")
+            runs.setdefault(lab, {})[r.cell.label] = r
+    if not runs:
+        return ["No run of Table 1 was computed."]
+    out = [
+        "| method | " + " | ".join(c.label for c in cells_1) + " |",
+        "|---" * (1 + len(cells_1)) + "|",
+    ]
+    for lab, by_cell in runs.items():
+        vals = []
+        for c in cells_1:
+            r = by_cell.get(c.label)
+            if r is None:
+                vals.append("")
+                continue
+            s = r.summary
+            txt = f"{s['sr']:.3f} [{s['sr_low']:.3f}, {s['sr_high']:.3f}]"
+            if "sr_over_ceiling" in r.extra and r.method.name != "ceiling":
+                txt += f" ({r.extra['sr_over_ceiling']:.2f})"
+            vals.append(txt)
+        out.append(f"| {lab} | " + " | ".join(vals) + " |")
+    return out
 
 
 def _join(seeds: Sequence[int]) -> str:
