@@ -112,12 +112,15 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=Path("runs/sb3"), help="where the model goes")
     ap.add_argument("--load", type=Path, help="evaluate this saved model instead of training")
+    ap.add_argument("--threads", type=int, default=1, help="torch threads (small MLPs: 1)")
     ap.add_argument("--no-orca", action="store_true", help="skip ORCA* on the same seeds")
     args = ap.parse_args()
 
+    import torch
     from stable_baselines3 import DQN, PPO
     from stable_baselines3.common.monitor import Monitor
 
+    torch.set_num_threads(args.threads)
     if args.load is not None:
         model = {"ppo": PPO, "dqn": DQN}[args.algo].load(args.load, device="cpu")
     else:
