@@ -8,15 +8,35 @@ from __future__ import annotations
 import numpy as np
 
 from heronav.geometry import cell_centres
+from heronav.geometry.polygons import point_segment_distance
 from heronav.layouts.layout import Layout
 from heronav.layouts.routing import BODY_RADIUS_M, components, distances_within, traversable
 
+EXACT_BAND_M: float = 0.1
+"""Cells within this much of the clearance (on the grid) are also checked against the obstacle
+polygons' edges (:func:`free_cells`)."""
+
 
 def free_cells(layout: Layout, clearance_m: float) -> np.ndarray:
-    """``(N, 2)`` ``(row, col)`` of cells with at least ``clearance_m`` clearance. Cached."""
+    """``(N, 2)`` ``(row, col)`` of cells with at least ``clearance_m`` clearance. Cached.
+
+    Clearance on the grid (to the nearest obstacle cell) and to the obstacle polygons, which
+    collisions use: a polygon traced around the cells may reach a few millimetres beyond them,
+    so the cells near the limit (within :data:`EXACT_BAND_M`) whose centre lies closer than
+    ``clearance_m`` to an obstacle edge are left out as well."""
     key = ("free_cells", round(float(clearance_m), 6))
     if key not in layout._cache:
         cells = np.argwhere(traversable(layout, clearance_m))
+        segs = np.asarray(layout.obstacle_segments(), dtype=np.float64).reshape(-1, 2, 2)
+        grid = layout.clearance_m()[cells[:, 0], cells[:, 1]]
+        near = np.flatnonzero(grid < clearance_m + EXACT_BAND_M)
+        if len(segs) and len(near):
+            pts = cell_centres(cells[near], layout.origin_m, layout.resolution_m)
+            d = np.concatenate(
+                [point_segment_distance(pts[i : i + 1024], segs).min(axis=1)
+                 for i in range(0, len(pts), 1024)]
+            )  # fmt: skip
+            cells = np.delete(cells, near[d < clearance_m], axis=0)
         cells.setflags(write=False)
         layout._cache[key] = cells
     return layout._cache[key]
