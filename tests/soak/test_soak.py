@@ -22,24 +22,14 @@ def _soak():
     return mod
 
 
-SPAWN_GAP = (
-    "known: spawn points are cell centres whose grid clearance (Layout.clearance_m) is at "
-    "least the body radius, while the collision geometry is the obstacle polygons, which some "
-    "layouts' spawn cells lie a few mm inside (r2v/ccb5143e789bb437c4c2561499ce: 4.65 mm)"
-)
-
-
 def _assert_clean(report) -> None:
-    """Every count zero; pedestrians spawned a few mm into the polygons make the test xfail
-    (after every other check has passed) until the spawn sampling checks the polygons."""
+    """Every count zero, at spawn and inside episodes."""
     assert report.n_exceptions == 0, report.first_tracebacks
     for k in ("nonfinite_obs", "nonfinite_reward", "obs_out_of_space", "ped_overlaps"):
         assert report.total(k) == 0, (k, report.counts, report.incidents)
     assert report.total("centres_in_obstacles") == 0, report.incidents
     assert report.counts["episode"]["obstacle_entries"] == 0, report.incidents
-    if report.counts["reset"]["obstacle_entries"]:
-        assert report.max_entry_m < 0.01, report.incidents  # mm, not a misplaced spawn
-        pytest.xfail(f"{SPAWN_GAP}: {report.incidents}")
+    assert report.counts["reset"]["obstacle_entries"] == 0, report.incidents
 
 
 def test_soak_short_run_random_actions():
