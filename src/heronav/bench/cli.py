@@ -12,13 +12,15 @@ import numpy as np
 
 from heronav.common.errors import nonnegative_int, positive_int
 from heronav.policies.orca_star import PLANNER_HORIZON_OBST_S
-from heronav.sim import EnvConfig, crowd_preset
+from heronav.sim import EnvConfig, crowd_preset, dataset_preset
 
 
 def _config(args: argparse.Namespace) -> EnvConfig:
     layouts_dir = getattr(args, "layouts", None)
-    if layouts_dir is not None and args.scenario == "crowd":
-        raise SystemExit("--layouts: runs crowd+env in the folder's layouts; drop --scenario crowd")
+    if layouts_dir is not None and args.scenario in ("crowd", "dataset"):
+        raise SystemExit(
+            f"--layouts: runs crowd+env in the folder's layouts; drop --scenario {args.scenario}"
+        )
     if layouts_dir is not None and args.split:
         raise SystemExit("--layouts: the folder's layouts replace the split; drop --split")
     if getattr(args, "config", None):
@@ -29,6 +31,8 @@ def _config(args: argparse.Namespace) -> EnvConfig:
         cfg = EnvConfig()
     elif args.scenario == "crowd+env":
         cfg = EnvConfig().replace(scenario={"split": _split(args)})
+    elif args.scenario == "dataset":
+        cfg = dataset_preset(args.scene or "all", _split(args))
     else:
         cfg = crowd_preset(5, args.crowd_rule)
     if layouts_dir is not None:
@@ -52,6 +56,15 @@ def _config(args: argparse.Namespace) -> EnvConfig:
         cfg = cfg.replace(scenario={"humans_per_m2": args.humans_per_m2})
     if getattr(args, "max_steps", None):
         cfg = cfg.replace(max_steps=args.max_steps)
+    if args.scene is not None:
+        if cfg.scenario.kind != "dataset":
+            raise SystemExit("--scene: only with --scenario dataset (or a 'dataset' --config)")
+        cfg = cfg.replace(scenario={"scene": args.scene})
+    if cfg.scenario.kind == "dataset" and args.policy == "hero" and not args.checkpoint:
+        from heronav.policies.lookahead import shipped_checkpoint
+
+        # the recordings are open space: the shipped crowd model
+        args.checkpoint = str(shipped_checkpoint("crowd", args.variant))
     return cfg.replace(action="continuous")
 
 
@@ -69,13 +82,18 @@ def _add_common(p: argparse.ArgumentParser) -> None:
                    help="hero: a checkpoint (default: the shipped model)")  # fmt: skip
     p.add_argument("--variant", choices=["l", "g"], default="l",
                    help="hero without --checkpoint: the shipped -l or -g model")  # fmt: skip
-    p.add_argument("--scenario", choices=["crowd", "crowd+env"], default=None,
-                   help="open space (crowd, the default) or layouts (crowd+env)")  # fmt: skip
+    p.add_argument("--scenario", choices=["crowd", "crowd+env", "dataset"], default=None,
+                   help="open space (crowd, the default), layouts (crowd+env) or the ETH/UCY "
+                        "recordings replayed (dataset)")  # fmt: skip
+    p.add_argument("--scene", choices=["eth", "hotel", "univ", "zara1", "zara2", "all"],
+                   default=None,
+                   help="dataset: the scene (default all: episode k in scene k mod 5)")  # fmt: skip
     p.add_argument("--crowd-rule", choices=["circle_crossing", "square_crossing"],
                    default="circle_crossing")  # fmt: skip
     p.add_argument("--split", choices=["train", "val", "test"], default=None,
-                   help="crowd+env: layouts of this split (default: val with --seeds val, "
-                        "else test)")  # fmt: skip
+                   help="crowd+env: layouts of this split; dataset: this part of each scene's "
+                        "leave-one-scene-out split (default: val with --seeds val, else "
+                        "test)")  # fmt: skip
     p.add_argument("--layouts", default=None, metavar="DIR",
                    help="crowd+env in the user's layouts of DIR instead of a split: R2V plans "
                         "(.txt), ProcTHOR houses (.json), semantic maps (.npy with a <stem>.yaml "

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from heronav.sim import EnvConfig, crowd_preset
+from heronav.sim import EnvConfig, crowd_preset, dataset_preset
 
 
 def _hero(**kw: Any) -> EnvConfig:
@@ -19,10 +19,12 @@ PRESETS: dict[str, EnvConfig] = {
     "crowd": crowd_preset(5),
     "crowd-continuous": crowd_preset(5).replace(action="continuous"),
     "crowd-square": crowd_preset(5, "square_crossing"),
+    "dataset": dataset_preset(),
 }
 """Preset name -> config. ``hero``: the paper's crowd+env setting on the train layouts, 10
 pedestrians; ``hero-house``: one furnished ProcTHOR house (quick demos, benchmarks); ``crowd``:
-CrowdNav's circle crossing with 5 humans; ``crowd-square``: CrowdNav's square crossing."""
+CrowdNav's circle crossing with 5 humans; ``crowd-square``: CrowdNav's square crossing;
+``dataset``: the ETH/UCY test recordings replayed (paper Table 3, :mod:`heronav.sim.replay`)."""
 
 ENV_IDS: dict[str, str] = {
     "HeroNav-v0": "hero",
@@ -31,6 +33,7 @@ ENV_IDS: dict[str, str] = {
     "HeroNav-Crowd-v0": "crowd",
     "HeroNav-Crowd-Continuous-v0": "crowd-continuous",
     "HeroNav-CrowdSquare-v0": "crowd-square",
+    "HeroNav-Dataset-v0": "dataset",
 }
 """Registered Gymnasium ids and their presets."""
 

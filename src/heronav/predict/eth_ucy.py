@@ -12,10 +12,12 @@ import gzip
 import io
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from heronav.predict.windows import TrajectoryWindows
+if TYPE_CHECKING:  # windows imports torch; the replay of heronav.sim reads the files without it
+    from heronav.predict.windows import TrajectoryWindows
 
 SCENES: tuple[str, ...] = ("eth", "hotel", "univ", "zara1", "zara2")
 """The five benchmark scenes (leave-one-scene-out splits)."""
@@ -173,6 +175,8 @@ def load_split(
         pred_len: predicted steps (12).
         root: folder of the ``*.txt.gz`` (or ``*.txt``) files; the vendored copy by default.
     """
+    from heronav.predict.windows import TrajectoryWindows
+
     folder = Path(root) if root is not None else data_dir()
     windows: list[tuple[np.ndarray, np.ndarray]] = []
     for base in split_files(scene, split):

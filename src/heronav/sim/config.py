@@ -23,6 +23,7 @@ __all__ = [
     "RobotConfig",
     "ScenarioConfig",
     "crowd_preset",
+    "dataset_preset",
 ]
 
 
@@ -93,14 +94,18 @@ class CrowdConfig(ConfigBase):
 
 @dataclass(frozen=True)
 class ScenarioConfig(ConfigBase):
-    """Episode generation (section 4.1, 6.1): ``crowd`` (CrowdNav) or ``crowd+env`` (a layout)."""
+    """Episode generation (sections 4.1, 6.1, 6.4): ``crowd`` (CrowdNav), ``crowd+env`` (a
+    layout) or ``dataset`` (ETH/UCY recordings replayed, :mod:`heronav.sim.replay`)."""
 
-    kind: Literal["crowd", "crowd+env"] = "crowd+env"
-    """``crowd``: open space, CrowdNav generators; ``crowd+env``: a furnished layout."""
+    kind: Literal["crowd", "crowd+env", "dataset"] = "crowd+env"
+    """``crowd``: open space, CrowdNav generators; ``crowd+env``: a furnished layout;
+    ``dataset``: open space, the pedestrians of an ETH/UCY recording replayed (Table 3)."""
     crowd_rule: Literal["circle_crossing", "square_crossing"] = "circle_crossing"
     """``crowd`` only: CrowdNav's human generator."""
     n_humans: int = bounded(10, 0)
-    """Number of pedestrians (the crowd size is adjustable, section 4.1)."""
+    """Number of pedestrians (the crowd size is adjustable, section 4.1). ``dataset``: the most
+    pedestrians of the recording replayed at once; beyond it, those that come nearest to the
+    robot's start-goal segment are kept (docs/decisions.md "Dataset episodes")."""
     humans_per_m2: float = bounded(0.2, 0.0)
     """``crowd+env``: at most this many pedestrians per m² of the layout's traversable floor
     (``min(n_humans, round(humans_per_m2 * free_area_m2))``), so a small apartment is not
@@ -119,17 +124,31 @@ class ScenarioConfig(ConfigBase):
     (``heronav layouts list``) or user layouts ``file:<absolute path>[#<index>]``
     (``heronav.layouts.registry.user_layout_names``; ``heronav eval --layouts DIR``)."""
     split: Literal["", "train", "val", "test"] = ""
-    """``crowd+env``: take the layouts of this split instead of ``layouts``."""
+    """``crowd+env``: take the layouts of this split instead of ``layouts``. ``dataset``: the
+    part of each scene's leave-one-scene-out split (``heronav.predict.eth_ucy.split_files``):
+    ``test`` (or empty) the held-out recordings, ``train`` / ``val`` the other recordings'
+    train / val cuts."""
+    scene: Literal["all", "eth", "hotel", "univ", "zara1", "zara2"] = "all"
+    """``dataset``: the ETH/UCY scene (leave-one-scene-out fold); ``all``: the five, episode
+    ``k`` of an evaluation in scene ``k mod 5`` (the scenes are the simulator's pool)."""
     max_layouts: int = bounded(0, 0)
     """With ``split``: use only the first this many layouts of the split (0: all)."""
     min_geodesic_m: float = bounded(2.0, 0.0)
-    """``crowd+env``: minimum geodesic start-goal distance."""
+    """``crowd+env``: minimum geodesic start-goal distance; ``dataset``: the straight line's
+    (open space)."""
     max_geodesic_m: float = bounded(8.0, 0.0)
-    """``crowd+env``: maximum geodesic start-goal distance (50 steps at 1 m/s cover 12.5 m)."""
+    """``crowd+env``: maximum geodesic start-goal distance (50 steps at 1 m/s cover 12.5 m);
+    ``dataset``: the straight line's."""
     clearance_m: float = bounded(0.35, 0.0)
     """``crowd+env``: robot start and goal clearance from obstacles."""
     spawn_separation_m: float = bounded(0.2, 0.0)
     """Minimum surface gap between any two agents' start positions (and goals, CrowdNav)."""
+    replay_margin_m: float = bounded(1.0, 0.0)
+    """``dataset``: the robot's start and goal lie in the bounding box of the crowd's positions
+    during the episode's time window shrunk by this much on every side."""
+    replay_gap_m: float = bounded(0.5, 0.0)
+    """``dataset``: minimum surface gap between the robot and every pedestrian at its start
+    (at the first step) and at its goal (at the first and the last step of the window)."""
 
     def _validate(self) -> None:
         if self.n_humans > self.max_humans:
@@ -138,6 +157,8 @@ class ScenarioConfig(ConfigBase):
             )
         if self.max_geodesic_m < self.min_geodesic_m:
             raise ConfigError("ScenarioConfig.max_geodesic_m: must be >= min_geodesic_m")
+        if self.kind == "dataset" and self.min_geodesic_m <= 0:
+            raise ConfigError("ScenarioConfig.min_geodesic_m: must be > 0 for 'dataset'")
         if self.kind == "crowd+env" and not self.split and not self.layouts:
             raise ConfigError("ScenarioConfig.layouts: give at least one layout or a split")
 
@@ -184,6 +205,32 @@ class EnvConfig(ConfigBase):
     """Observation options."""
     personal_space_m: float = bounded(0.2, 0.0)
     """Metrics: a surface distance below this is a personal-space intrusion (CrowdNav's 0.2)."""
+
+
+DATASET_MAX_HUMANS = 64
+"""``dataset``: pedestrians replayed at most (UNIV has up to 75 at once; docs/decisions.md
+"Dataset episodes")."""
+
+
+def dataset_preset(
+    scene: str = "all", split: str = "test", max_humans: int = DATASET_MAX_HUMANS
+) -> EnvConfig:
+    """The real-crowd setting (paper Table 3, Table 2 "-dataset"): ETH/UCY recordings replayed
+    in open space, the robot invisible to them, start and goal 4-8 m apart inside the crowd's
+    movement range, no map. ``split``: the part of the scene's leave-one-scene-out split."""
+    return EnvConfig(
+        crowd=CrowdConfig(nash=False, new_goal_on_arrival=False),
+        scenario=ScenarioConfig(
+            kind="dataset",
+            scene=scene,
+            split=split,
+            n_humans=max_humans,
+            max_humans=max_humans,
+            min_geodesic_m=4.0,
+            max_geodesic_m=8.0,
+        ),
+        observation=ObservationConfig(local_map=False),
+    )
 
 
 def crowd_preset(n_humans: int = 5, rule: str = "circle_crossing") -> EnvConfig:

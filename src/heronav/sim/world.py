@@ -2,8 +2,11 @@
 (DESIGN.md "HERO-Sim", "Reward, outcome, metrics"; paper sections 3, 4).
 
 A :class:`Simulator` holds what does not change within an episode (config, the layout pool, the
-packed obstacles, the pedestrian personalities); the :class:`~heronav.sim.state.WorldState` holds
-everything that does. The env and the policies' one-step lookahead use the same functions.
+packed obstacles, the pedestrian personalities, the recordings of the ``dataset`` scenario); the
+:class:`~heronav.sim.state.WorldState` holds everything that does. The env and the policies'
+one-step lookahead use the same functions. In the ``dataset`` scenario the recorded tracks
+(:mod:`heronav.sim.replay`) take the place of the ORCA crowd step; the robot's motion, the
+swept collisions, the reward and the outcome are the same kernels.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from heronav.crowd.orca import obstacle_range
 from heronav.layouts import Layout, load_layout, splits
 from heronav.sim.collision import pack_segments
 from heronav.sim.config import EnvConfig
+from heronav.sim.replay import Replay, replay_entries, replay_positions
 from heronav.sim.scenarios import (
     crowdnav_humans,
     crowdnav_new_goal,
@@ -49,6 +53,7 @@ from heronav.sim.transition import (
     F_T_HIT,
     I_HIT,
     I_OUTCOME,
+    P_NEW_GOALS,
     after_crowd,
     before_crowd,
     kernel_params,
@@ -89,9 +94,9 @@ class Events:
 
 
 def layout_pool(cfg: EnvConfig) -> tuple[str, ...]:
-    """The layout names a config draws from (empty for the ``crowd`` setting)."""
+    """The layout names a config draws from (empty for the ``crowd`` and ``dataset`` settings)."""
     sc = cfg.scenario
-    if sc.kind == "crowd":
+    if sc.kind in ("crowd", "dataset"):
         return ()
     if sc.split:
         names = tuple(splits()[sc.split])
@@ -185,6 +190,10 @@ def layout_obstacles(lay: Layout, range_m: float) -> ObstacleSet:
 class Simulator:
     """Static context of ``n_env`` HERO-Sim worlds and their batched transition.
 
+    ``layout_names`` is the pool episodes draw from (the ``layout`` of :meth:`reset_env`): the
+    layouts of ``crowd+env``, the scenes of ``dataset`` (whose episodes are in open space,
+    ``state.layout`` -1), nothing for ``crowd``.
+
     Args:
         cfg: the env config.
         n_env: number of worlds stepped together.
@@ -195,10 +204,18 @@ class Simulator:
         self.cfg = cfg
         self.n_env = int(n_env)
         self.n_max = cfg.scenario.max_humans
-        self.layout_names: tuple[str, ...] = (
-            tuple(lay.name for lay in layouts) if layouts is not None else layout_pool(cfg)
-        )
-        n_pool = len(self.layout_names)
+        self.replay: Replay | None = None
+        """The recordings and episodes of the ``dataset`` scenario (None otherwise)."""
+        if cfg.scenario.kind == "dataset":
+            if layouts is not None:
+                raise ValueError("layouts: the 'dataset' scenario has none (open space)")
+            self.replay = Replay(cfg)
+            self.layout_names: tuple[str, ...] = self.replay.scenes
+        else:
+            self.layout_names = (
+                tuple(lay.name for lay in layouts) if layouts is not None else layout_pool(cfg)
+            )
+        n_pool = 0 if self.replay is not None else len(self.layout_names)
         self._layouts: list[Layout | None] = (
             list(layouts) if layouts is not None else [None] * n_pool
         )
@@ -220,7 +237,8 @@ class Simulator:
                 self._load(li, pack=False)
             self._pack()
         n = self.n_max
-        keys = self.layout_names or ("open",)  # personalities per layout, persistent
+        keys = layout_pool(cfg) if self.replay is not None else self.layout_names
+        keys = keys or ("open",)  # personalities per layout, persistent
         self._alpha = {
             k: nash_responsibility(
                 personalities(np.arange(n), _name_seed(k, cfg.crowd.personality_seed))
@@ -232,6 +250,9 @@ class Simulator:
         self._crowd_obstacles: ObstacleBatch | None = None
         self._par = kernel_params(cfg)
         self._radii_cache: tuple[np.ndarray, np.ndarray] | None = None
+        self._replay_par = self._par.copy()
+        self._replay_par[P_NEW_GOALS] = 0.0  # replayed pedestrians never take goals
+        self._scratch: dict[str, np.ndarray] = {}
 
     # ------------------------------------------------------------------ layouts
 
@@ -286,11 +307,13 @@ class Simulator:
 
     def layout(self, li: int) -> Layout:
         """Layout ``li`` of the pool (loaded on first use)."""
+        if self.replay is not None:
+            raise ValueError("layout: the 'dataset' scenario is open space (its pool is scenes)")
         return self._load(int(li))
 
     def obstacles_for(self, state: WorldState) -> ObstacleBatch | None:
         """The ORCA obstacles of every env of ``state`` (None in open space)."""
-        if not self.layout_names:
+        if not self.layout_names or self.replay is not None:
             return None
         lay = np.maximum(state.layout, 0)
         if self._pool_batch is not None:
@@ -324,9 +347,11 @@ class Simulator:
             state: the batch state.
             e: env index.
             rng: the env's generator.
-            layout: pool index or name (``crowd+env``); default drawn uniformly from the pool.
+            layout: pool index or name: a layout (``crowd+env``) or a scene (``dataset``);
+                default drawn uniformly from the pool.
             n_humans: crowd size (default: the config's ``n_humans``, in a layout capped by
-                ``humans_per_m2``; an explicit size is not capped).
+                ``humans_per_m2``; an explicit size is not capped); ``dataset``: the most
+                pedestrians replayed (:mod:`heronav.sim.replay`).
         """
         cfg = self.cfg
         n = cfg.scenario.n_humans if n_humans is None else int(n_humans)
@@ -342,6 +367,10 @@ class Simulator:
         state.ped_wp_n[e] = 1
         state.ped_wp_i[e] = 0
         state.robot_vel[e] = 0.0
+        if self.replay is not None:
+            state.ped_hist[e] = 0.0
+            self.replay.reset_env(state, e, rng, scene=layout, n_humans=n)
+            return
         if cfg.scenario.kind == "crowd":
             r = cfg.scenario.circle_radius_m
             if cfg.scenario.crowd_rule == "square_crossing":
@@ -459,6 +488,8 @@ class Simulator:
         Returns:
             ``(next_state, events)``.
         """
+        if self.replay is not None:
+            return self._replay_step(state, action_params, inplace=inplace)
         s = state if inplace else state.copy()
         ne, n = s.ped_pos.shape[:2]
         params = np.ascontiguousarray(action_params, dtype=np.float64).reshape(ne, 2)
@@ -522,22 +553,106 @@ class Simulator:
         )
         if n_todo:
             self._new_goals(s, todo, rngs)
-        ev = Events(
-            reward=ev_f[F_REWARD],
-            outcome=ev_i[I_OUTCOME],
-            terminated=ev_b[B_TERM],
-            truncated=ev_b[B_TRUNC],
-            d_min=ev_f[F_D_MIN],
-            d_obstacle=ev_f[F_D_OBST],
-            d_goal=ev_f[F_D_GOAL],
-            collision_human=ev_b[B_COL_H],
-            collision_obstacle=ev_b[B_COL_O],
-            reached_goal=ev_b[B_GOAL],
-            hit_human=ev_i[I_HIT],
-            t_hit=ev_f[F_T_HIT],
-            path_m=ev_f[F_PATH],
+        return s, _events(ev_f, ev_i, ev_b)
+
+    def _replay_step(
+        self, state: WorldState, action_params: np.ndarray, *, inplace: bool
+    ) -> tuple[WorldState, Events]:
+        """:meth:`step` of the ``dataset`` scenario: the robot's motion, collisions, reward and
+        outcome by the same kernels, the pedestrians from their recorded tracks
+        (:func:`heronav.sim.replay.replay_positions`) instead of the ORCA step. The state's
+        waypoint arrays hold the tracks, so the kernels get neutral ones (one waypoint, no
+        dwell, no new goals)."""
+        s = state if inplace else state.copy()
+        ne, n = s.ped_pos.shape[:2]
+        params = np.ascontiguousarray(action_params, dtype=np.float64).reshape(ne, 2)
+        vel = np.empty((ne, 2))
+        theta = np.empty(ne)
+        p1 = np.empty((ne, 2))
+        sc = self._replay_scratch(ne, n)
+        cpos, cvel = sc["pos"], sc["vel"]
+        wp_n, wp_i = sc["wp_n"], sc["wp_i"]
+        before_crowd(
+            self._replay_par,
+            params,
+            s.robot_pos,
+            s.robot_theta,
+            vel,
+            theta,
+            p1,
+            s.ped_pos,
+            s.ped_vel,
+            s.ped_wp,
+            wp_n,
+            wp_i,
+            cpos,
+            cvel,
+            sc["goal"],
         )
-        return s, ev
+        replay_positions(
+            self.cfg.dt_s,
+            s.t,
+            s.ped_wp,
+            s.ped_wp_n,
+            s.ped_active,
+            s.ped_pos,
+            cpos,
+            cvel,
+            sc["entered"],
+        )
+        robot_r, ped_r = self._radii(ne, n)
+        ev_f = np.empty((7, ne))
+        ev_i = np.empty((2, ne), dtype=np.int64)
+        ev_b = np.empty((5, ne), dtype=bool)
+        after_crowd(
+            self._replay_par,
+            robot_r,
+            ped_r,
+            s.t,
+            s.layout,
+            s.robot_pos,
+            s.robot_vel,
+            s.robot_theta,
+            s.robot_goal,
+            vel,
+            theta,
+            p1,
+            s.ped_pos,
+            s.ped_vel,
+            s.ped_active,
+            s.ped_goal,
+            sc["dwell"],
+            wp_n,
+            wp_i,
+            s.ped_hist,
+            cpos,
+            cvel,
+            self.segments,
+            self.segment_offsets,
+            ev_f,
+            ev_i,
+            ev_b,
+            sc["todo"],
+        )
+        replay_entries(sc["entered"], s.ped_pos, s.ped_hist)
+        return s, _events(ev_f, ev_i, ev_b)
+
+    def _replay_scratch(self, ne: int, n: int) -> dict[str, np.ndarray]:
+        """Work arrays of :meth:`_replay_step` for ``ne`` envs of ``n`` slots."""
+        sc = self._scratch
+        if sc.get("pos") is None or sc["pos"].shape != (ne, n, 2):
+            sc.update(
+                pos=np.zeros((ne, n, 2)),
+                vel=np.zeros((ne, n, 2)),
+                goal=np.zeros((ne, n, 2)),
+                wp_n=np.ones((ne, n), dtype=np.int64),
+                wp_i=np.zeros((ne, n), dtype=np.int64),
+                dwell=np.zeros((ne, n)),
+                entered=np.zeros((ne, n), dtype=bool),
+                todo=np.zeros((ne, n), dtype=bool),
+            )
+        sc["dwell"][:] = 0.0
+        return sc
 
     def _radii(self, ne: int, n: int) -> tuple[np.ndarray, np.ndarray]:
         if self._radii_cache is None or self._radii_cache[1].shape != (ne, n):
@@ -562,6 +677,25 @@ class Simulator:
                     self.layout(s.layout[e]), rng, s.ped_pos[e, i], self.cfg
                 )
                 s.set_route(e, i, wp, dwell)
+
+
+def _events(ev_f: np.ndarray, ev_i: np.ndarray, ev_b: np.ndarray) -> Events:
+    """The :class:`Events` of :func:`~heronav.sim.transition.after_crowd`'s event rows."""
+    return Events(
+        reward=ev_f[F_REWARD],
+        outcome=ev_i[I_OUTCOME],
+        terminated=ev_b[B_TERM],
+        truncated=ev_b[B_TRUNC],
+        d_min=ev_f[F_D_MIN],
+        d_obstacle=ev_f[F_D_OBST],
+        d_goal=ev_f[F_D_GOAL],
+        collision_human=ev_b[B_COL_H],
+        collision_obstacle=ev_b[B_COL_O],
+        reached_goal=ev_b[B_GOAL],
+        hit_human=ev_i[I_HIT],
+        t_hit=ev_f[F_T_HIT],
+        path_m=ev_f[F_PATH],
+    )
 
 
 def pedestrian_futures(
