@@ -168,3 +168,24 @@ def test_heronav_eval_dataset_orca(capsys):
     assert out["episodes"] == 3 and 0.0 <= out["sr"] <= 1.0
     assert main(["eval", "--scene", "eth", "--episodes", "1"]) != 0
     assert "--scene: only with --scenario dataset" in capsys.readouterr().err
+
+
+def test_vector_env_equals_single_envs():
+    from heronav.envs import HeroNavVectorEnv
+
+    seeds = [21, 22]
+    venv = HeroNavVectorEnv(2, "dataset")
+    envs = [HeroNavEnv("dataset") for _ in seeds]
+    vobs, _ = venv.reset(seed=seeds)
+    sobs = [e.reset(seed=s)[0] for e, s in zip(envs, seeds, strict=True)]
+    assert all(np.array_equal(vobs[k][i], o[k]) for i, o in enumerate(sobs) for k in o)
+    rng = np.random.default_rng(3)
+    for _ in range(12):
+        acts = rng.integers(0, 126, 2)
+        vobs, vr, vt, vtr, _ = venv.step(acts)
+        for i, env in enumerate(envs):
+            o, r, t, tr, _ = env.step(int(acts[i]))
+            assert all(np.array_equal(vobs[k][i], o[k]) for k in o)
+            assert (vr[i], vt[i], vtr[i]) == (r, t, tr)
+            if t or tr:
+                return
