@@ -60,11 +60,6 @@ def _config(args: argparse.Namespace) -> EnvConfig:
         if cfg.scenario.kind != "dataset":
             raise SystemExit("--scene: only with --scenario dataset (or a 'dataset' --config)")
         cfg = cfg.replace(scenario={"scene": args.scene})
-    if cfg.scenario.kind == "dataset" and args.policy == "hero" and not args.checkpoint:
-        from heronav.policies.lookahead import shipped_checkpoint
-
-        # the recordings are open space: the shipped crowd model
-        args.checkpoint = str(shipped_checkpoint("crowd", args.variant))
     return cfg.replace(action="continuous")
 
 

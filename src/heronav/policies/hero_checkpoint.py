@@ -30,12 +30,14 @@ WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
 
 
 def shipped_checkpoint(kind: str, variant: str = "l") -> Path:
-    """The shipped model of a scenario kind (``crowd`` / ``crowd+env``) and variant (l / g)."""
+    """The shipped model of a scenario kind (``crowd`` / ``crowd+env`` / ``dataset``) and
+    variant (l / g). The ETH/UCY replay (``dataset``) is open space: the crowd model, not
+    retrained on the recordings (as the paper's Table 2 reads)."""
     if variant not in ("l", "g"):
         raise ValueError(f"variant: {variant!r} is not one of ['l', 'g']")
-    if kind not in ("crowd", "crowd+env"):
-        raise ValueError(f"kind: {kind!r} is not one of ['crowd', 'crowd+env']")
-    path = WEIGHTS_DIR / f"hero-{variant}-{'crowd' if kind == 'crowd' else 'env'}.pt"
+    if kind not in ("crowd", "crowd+env", "dataset"):
+        raise ValueError(f"kind: {kind!r} is not one of ['crowd', 'crowd+env', 'dataset']")
+    path = WEIGHTS_DIR / f"hero-{variant}-{'env' if kind == 'crowd+env' else 'crowd'}.pt"
     if not path.is_file():
         shipped = sorted(p.name for p in WEIGHTS_DIR.glob("*.pt")) if WEIGHTS_DIR.is_dir() else []
         raise FileNotFoundError(
