@@ -44,8 +44,9 @@ def test_protocol_cells_and_configs():
     assert cfg.scenario.split == "test" and cfg.scenario.humans_per_m2 == 0.05
     assert cfg.scenario.n_humans == 10
     assert cell_config(Cell("crowd")).scenario.kind == "crowd"
-    with pytest.raises(ValueError, match="not available yet"):
-        cell_config(Cell("dataset"))
+    assert cell_config(Cell("dataset")).scenario.kind == "dataset"
+    with pytest.raises(ValueError, match="setting 'sdd' is not one of"):
+        cell_config(Cell("sdd"))
     assert len(protocol_hash()) == 16
 
 
@@ -119,12 +120,12 @@ def test_tables_are_cached_resumed_and_list_what_is_missing(bench_cache, tmp_pat
     assert (tmp_path / "a" / "table1.png").stat().st_size > 0
 
 
-def test_unavailable_settings_are_listed_with_the_reason(bench_cache, tmp_path):
-    assert main(["bench", "tables", "--table", "3", "--episodes", "2",
-                 "--out", str(tmp_path)]) == 0  # fmt: skip
-    assert (
-        "Missing: the dataset setting is not implemented yet."
-        in (tmp_path / "tables.md").read_text()
-    )
-    rows = (tmp_path / "cells.csv").read_text().splitlines()
-    assert len(rows) == 2 and rows[1].startswith("3,dataset,,,,missing")
+def test_the_dataset_table_runs_the_crowd_models_on_the_recordings(bench_cache, tmp_path):
+    assert main(["bench", "tables", "--table", "3", "--episodes", "2", "--methods", "ORCA*",
+                 "HERO", "--out", str(tmp_path)]) == 0  # fmt: skip
+    rows = (tmp_path / "cells.csv").read_text().splitlines()[1:]
+    ok = [r.split(",")[3:6] for r in rows if ",ok," in r]
+    assert ok == [["ORCA*-k", "", "ok"], ["HERO-l", "1", "ok"]]
+    meta = json.loads((tmp_path / "tables.json").read_text())
+    hero = next(r for r in meta["runs"] if r["method"] == "HERO-l" and r["kind"])
+    assert hero["checkpoint"] == str(shipped_checkpoint("crowd", "l"))

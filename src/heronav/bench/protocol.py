@@ -6,7 +6,8 @@ hash of all of it that every cached result is keyed by:
 - ``crowd``: CrowdNav's circle crossing, 5 humans invisible to none but the robot, 50 steps;
 - ``crowd+env``: the furnished test layouts (unseen in training) at 0.05 / 0.10 / 0.20
   pedestrians per m^2 of free floor, at most 10; 0.05 is the headline level;
-- ``dataset``: ETH/UCY replayed (not available yet: listed as missing by the tables).
+- ``dataset``: the ETH/UCY recordings replayed as the crowd (the held-out test part of every
+  scene, episode ``k`` in scene ``k mod 5``), open space.
 
 Episode ``k`` of a cell has test seed ``2,000,000 + k`` and, in layouts, test layout
 ``k mod L`` (:func:`heronav.evaluation.evaluate`).
@@ -19,7 +20,7 @@ import json
 from dataclasses import dataclass
 
 from heronav.evaluation.seeds import SEED_BASE
-from heronav.sim import EnvConfig, crowd_preset
+from heronav.sim import EnvConfig, crowd_preset, dataset_preset
 
 VERSION: int = 2
 """Protocol version; part of :func:`protocol_hash`."""
@@ -36,8 +37,8 @@ EPISODES: int = 1000
 SPLIT: str = "test"
 """Seeds and layouts of every cell."""
 SETTINGS: tuple[str, ...] = ("crowd", "crowd+env", "dataset")
-"""Every setting of the protocol (``dataset``: not available yet)."""
-AVAILABLE_SETTINGS: tuple[str, ...] = ("crowd", "crowd+env")
+"""Every setting of the protocol."""
+AVAILABLE_SETTINGS: tuple[str, ...] = ("crowd", "crowd+env", "dataset")
 """Settings that can be run today."""
 
 
@@ -69,7 +70,9 @@ def cell_config(cell: Cell) -> EnvConfig:
             action="continuous",
             scenario={"split": SPLIT, "n_humans": MAX_HUMANS, "humans_per_m2": cell.density},
         )
-    raise ValueError(f"setting {cell.setting!r} is not available yet (one of {SETTINGS})")
+    if cell.setting == "dataset":
+        return dataset_preset("all", SPLIT).replace(action="continuous")
+    raise ValueError(f"setting {cell.setting!r} is not one of {SETTINGS}")
 
 
 def table_cells(table: int) -> tuple[Cell, ...]:
