@@ -264,6 +264,13 @@ def _score(results: list[RunResult]) -> None:
                 r.extra["vs"] = f"{ref.method.label} s{ref.run.seed}"
 
 
+def _fmt_p(p: float | None) -> str:
+    """A p value: four decimals, or two significant digits below 0.001."""
+    if p is None:
+        return ""
+    return f"{p:.2g}" if p < 1e-3 else f"{p:.4f}"
+
+
 def _fmt(v: Any, digits: int = 3) -> str:
     if v is None or v == "":
         return ""
@@ -293,7 +300,7 @@ def csv_rows(results: Sequence[RunResult]) -> list[dict[str, str]]:
                 "as": _fmt(s.get("as"), 2),
                 "ar": _fmt(s.get("ar")),
                 "sr_over_ceiling": _fmt(r.extra.get("sr_over_ceiling")),
-                "mcnemar_p": _fmt(r.extra.get("mcnemar_p"), 4),
+                "mcnemar_p": _fmt_p(r.extra.get("mcnemar_p")),
                 "vs": r.extra.get("vs", ""),
                 "checkpoint_sha256": r.extra.get("checkpoint_sha256", ""),
                 "missing": _missing_text(r),
@@ -428,7 +435,7 @@ def _md_row(label: str, r: RunResult) -> str:
         _fmt(s["as"], 2),
         _fmt(s["ar"]),
         _fmt(r.extra.get("sr_over_ceiling")),
-        _fmt(r.extra.get("mcnemar_p"), 4),
+        _fmt_p(r.extra.get("mcnemar_p")),
     ]
     return "| " + " | ".join(cols) + " |"
 
