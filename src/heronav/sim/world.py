@@ -516,44 +516,30 @@ class Simulator:
             crowd.goals,
         )
         crowd.step()
+        todo = np.empty((ne, n), dtype=bool)
+        n_todo, events = self._after_crowd(
+            self._par, s, vel, theta, p1, cpos, cvel, s.ped_dwell, s.ped_wp_n, s.ped_wp_i, todo
+        )
+        if n_todo:
+            self._new_goals(s, todo, rngs)
+        return s, events
+
+    def _after_crowd(self, par, s, vel, theta, p1, cpos, cvel, dwell, wp_n, wp_i, todo):
+        """The step after the pedestrians moved (:func:`after_crowd`: the robot's move, swept
+        collisions, reward and outcome, the pedestrians' state), in place on ``s``; returns the
+        number of pedestrians to give new goals (``todo``) and the step's events."""
+        ne, n = s.ped_pos.shape[:2]
         robot_r, ped_r = self._radii(ne, n)
         ev_f = np.empty((7, ne))
         ev_i = np.empty((2, ne), dtype=np.int64)
         ev_b = np.empty((5, ne), dtype=bool)
-        todo = np.empty((ne, n), dtype=bool)
         n_todo = after_crowd(
-            self._par,
-            robot_r,
-            ped_r,
-            s.t,
-            s.layout,
-            s.robot_pos,
-            s.robot_vel,
-            s.robot_theta,
-            s.robot_goal,
-            vel,
-            theta,
-            p1,
-            s.ped_pos,
-            s.ped_vel,
-            s.ped_active,
-            s.ped_goal,
-            s.ped_dwell,
-            s.ped_wp_n,
-            s.ped_wp_i,
-            s.ped_hist,
-            cpos,
-            cvel,
-            self.segments,
-            self.segment_offsets,
-            ev_f,
-            ev_i,
-            ev_b,
-            todo,
-        )
-        if n_todo:
-            self._new_goals(s, todo, rngs)
-        return s, _events(ev_f, ev_i, ev_b)
+            par, robot_r, ped_r, s.t, s.layout, s.robot_pos, s.robot_vel, s.robot_theta,
+            s.robot_goal, vel, theta, p1, s.ped_pos, s.ped_vel, s.ped_active, s.ped_goal, dwell,
+            wp_n, wp_i, s.ped_hist, cpos, cvel, self.segments, self.segment_offsets, ev_f, ev_i,
+            ev_b, todo,
+        )  # fmt: skip
+        return n_todo, _events(ev_f, ev_i, ev_b)
 
     def _replay_step(
         self, state: WorldState, action_params: np.ndarray, *, inplace: bool
@@ -600,42 +586,11 @@ class Simulator:
             cvel,
             sc["entered"],
         )
-        robot_r, ped_r = self._radii(ne, n)
-        ev_f = np.empty((7, ne))
-        ev_i = np.empty((2, ne), dtype=np.int64)
-        ev_b = np.empty((5, ne), dtype=bool)
-        after_crowd(
-            self._replay_par,
-            robot_r,
-            ped_r,
-            s.t,
-            s.layout,
-            s.robot_pos,
-            s.robot_vel,
-            s.robot_theta,
-            s.robot_goal,
-            vel,
-            theta,
-            p1,
-            s.ped_pos,
-            s.ped_vel,
-            s.ped_active,
-            s.ped_goal,
-            sc["dwell"],
-            wp_n,
-            wp_i,
-            s.ped_hist,
-            cpos,
-            cvel,
-            self.segments,
-            self.segment_offsets,
-            ev_f,
-            ev_i,
-            ev_b,
-            sc["todo"],
+        _, events = self._after_crowd(
+            self._replay_par, s, vel, theta, p1, cpos, cvel, sc["dwell"], wp_n, wp_i, sc["todo"]
         )
         replay_entries(sc["entered"], s.ped_pos, s.ped_hist)
-        return s, _events(ev_f, ev_i, ev_b)
+        return s, events
 
     def _replay_scratch(self, ne: int, n: int) -> dict[str, np.ndarray]:
         """Work arrays of :meth:`_replay_step` for ``ne`` envs of ``n`` slots."""
