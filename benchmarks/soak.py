@@ -115,7 +115,7 @@ def rss_mib() -> float:
         return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-@njit(cache=True)
+@njit  # not cached: the script also runs as a module of another name (tests/soak)
 def _scan(
     pos, active, layout, radius, tol, segs, seg_off, occ, occ_off, occ_w, occ_h, occ_org, res
 ):
