@@ -94,12 +94,11 @@ def methods(setting: str, *, table: int, runs_dir: str | Path = RUNS_DIR) -> tup
         ceiling_run = Run(None, MethodSpec("clairvoyant"))
     else:
         ceiling_run = Run(None, None, "the clairvoyant search plans in layouts only (crowd+env)")
-    # the recordings are open space: the crowd models, not retrained on them (paper Table 2)
-    hero_setting = "crowd" if setting == "dataset" else setting
     ceiling = Method("ceiling", "", False, (ceiling_run,), "clairvoyant")
     baselines_cmd = "the RGL / SG-D3QN / IR-RE3 baselines are not implemented yet"
     if setting in ("crowd", "dataset"):
-        hero = (Method("HERO", "l", True, _hero_runs(hero_setting, "hero-l-crowd", runs_dir)),)
+        # the recordings are open space: the crowd models, not retrained on them (paper Table 2)
+        hero = (Method("HERO", "l", True, _hero_runs("crowd", "hero-l-crowd", runs_dir)),)
         suffixes = ("l",)
     else:
         hero = (

@@ -187,7 +187,7 @@ def run_episodes(
 
     run = [todo[i] for i in left]
     if not run:
-        pass
+        pass  # every chunk came from the cache
     elif backend == "serial" or (backend == "process" and workers == 1):
         for j, c in enumerate(run):
             computed(j, run_chunk(c))

@@ -250,15 +250,13 @@ def _score(results: list[RunResult]) -> None:
                 r.extra["sr_over_ceiling"] = r.summary["sr"] / ceiling.summary["sr"]
             if r.method.name in ("HERO", "ceiling"):
                 continue
-            ref = next(
-                (h for h in group if h.method.name == "HERO" and h.method.suffix == r.method.suffix
-                 and h.rows and (r.run.seed is None or h.run.seed == r.run.seed)),
-                None,
-            ) or next(
-                (h for h in group if h.method.name == "HERO" and h.method.suffix == r.method.suffix
-                 and h.rows),
-                None,
-            )  # fmt: skip
+            heroes = [
+                h
+                for h in group
+                if h.method.name == "HERO" and h.method.suffix == r.method.suffix and h.rows
+            ]
+            same_seed = (h for h in heroes if h.run.seed == r.run.seed)
+            ref = next(same_seed, heroes[0] if heroes else None)
             if ref is not None:
                 r.extra["mcnemar_p"] = mcnemar_p(r.successes, ref.successes)
                 r.extra["vs"] = f"{ref.method.label} s{ref.run.seed}"
