@@ -345,10 +345,9 @@ def build_user_layout(name: str) -> Layout:
     Raises:
         ValueError: naming the file for an unknown kind, a missing file or a bad file.
     """
-    import numpy as np
 
     from heronav.layouts.furnish import stable_seed
-    from heronav.layouts.semantic_maps import semantic_to_layout
+    from heronav.layouts.semantic_maps import load_semantic_map
 
     path, index = _user_file(name)
     suffix = path.suffix.lower()
@@ -368,17 +367,12 @@ def build_user_layout(name: str) -> Layout:
         )
     if suffix == ".json":
         return load_procthor_file(path, index=index, name=name)
-    try:
-        array = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as err:
-        raise ValueError(f"{path}: cannot read a numpy .npy array ({err})") from err
-    return semantic_to_layout(
-        array,
+    return load_semantic_map(
+        path,
         float(opts["resolution_m"]),
         categories=opts.get("categories"),
         origin_m=tuple(opts.get("origin_m", (0.0, 0.0))),
         name=name,
-        where=str(path),
     )
 
 

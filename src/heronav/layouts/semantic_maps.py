@@ -97,8 +97,10 @@ def load_semantic_map(
     *,
     categories: Sequence[str] | None = None,
     origin_m: tuple[float, float] = (0.0, 0.0),
+    name: str | None = None,
 ) -> Layout:
-    """Load a ``.npy`` semantic map (module docstring) as a layout named after the file."""
+    """Load a ``.npy`` semantic map (module docstring) as a layout named ``name`` (default:
+    after the file)."""
     path = Path(path)
     try:
         array = np.load(path, allow_pickle=False)
@@ -109,6 +111,6 @@ def load_semantic_map(
         resolution_m,
         categories=categories,
         origin_m=origin_m,
-        name=path.stem,
+        name=path.stem if name is None else name,
         where=str(path),
     )
