@@ -16,6 +16,8 @@ IR's settings: ``k = 3``, ``beta = 0.1``, schedule "constant" (notes 3.4).
 
 from __future__ import annotations
 
+from typing import Any
+
 import torch
 from torch import nn
 
@@ -113,3 +115,13 @@ def re3_intrinsic_reward(embeddings: torch.Tensor, k: int = 3, beta: float = 0.1
     dist = dist.masked_fill(eye, float("inf"))
     kth = torch.kthvalue(dist, k, dim=-1).values
     return beta * torch.log1p(kth)
+
+
+def intrinsic_reward(encoder: Any, nb: dict[str, Any], *, k: int, beta: float) -> torch.Tensor:
+    """IR-RE3's intrinsic reward of a replay batch: :func:`re3_intrinsic_reward` of the fixed
+    random encoder's embeddings of the batch's next states (in SG-D3QN's goal frame), added to
+    the TD targets as IR adds it to the rewards of its batches."""
+    from heronav.policies.graph_policy import goal_frame
+
+    robot, humans = goal_frame(nb["robot"], nb["humans"])
+    return re3_intrinsic_reward(encoder(robot, humans, nb["mask"]), k=k, beta=beta)

@@ -33,11 +33,14 @@ The helpers :func:`check_graph_inputs`, :func:`masked_softmax`, :func:`mlp`,
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
+import numpy as np
 import torch
 from torch import nn
 
 from heronav.common.config import ConfigBase, ConfigError, bounded
+from heronav.policies.graph_policy import top_actions
 
 ROBOT_FEATURES: int = 9
 """Robot node inputs: (px, py, vx, vy, radius, gx, gy, v_pref, theta)."""
@@ -291,3 +294,68 @@ class RGLStatePredictor(nn.Module):
         pred = self.motion(h)
         vis = mask.expand(pred.shape[:-1]).unsqueeze(-1)
         return torch.where(vis, pred, torch.zeros_like(pred))
+
+
+# ------------------------------------------------------------------------------ planning
+def _values(pol: Any, x: Any, mf: torch.Tensor | None, env: np.ndarray) -> np.ndarray:
+    """``(B, A)`` the value network on the children of an expansion ``x``."""
+    b, a = x.robot.shape[:2]
+    m = x.mask[:, None].expand(b, a, x.mask.shape[-1])
+    v = pol.model.evaluate(x.robot, x.humans, m, None if mf is None else mf[env])
+    return v.numpy().astype(np.float64)
+
+
+def _one_step(pol: Any, x: Any, v: np.ndarray) -> np.ndarray:
+    """``r + g V(s')`` of every action (no bootstrap on terminal steps; ``-inf`` for the
+    actions left out)."""
+    q = x.reward + pol.gamma_step * np.where(x.terminal, 0.0, v)
+    return np.where(pol.allowed(x), q, -np.inf)
+
+
+def v_planning(
+    pol: Any, state: Any, nodes: Any, v_nodes: np.ndarray, depth: int, width: int,
+    mf: torch.Tensor | None,
+) -> np.ndarray:  # fmt: skip
+    """RGL's ``V_planning(s, d, w)`` of ``B`` nodes (``model_predictive_rl.py``): ``V(s)`` at
+    depth 1, else ``V(s) / d + (d - 1) / d * max_a (r + g V_planning(s_a, d - 1, w))`` over the
+    ``w`` actions of best one-step value (action clipping)."""
+    if depth <= 1:
+        return v_nodes
+    x = pol.expand(state, nodes)
+    v = _values(pol, x, mf, nodes.env)
+    pick = top_actions(_one_step(pol, x, v), width)
+    rows = np.arange(len(nodes.env))[:, None]
+    child = pol.children(nodes, x, pick)
+    vc = v_planning(pol, state, child, v[rows, pick].reshape(-1), depth - 1, width, mf)
+    vc = vc.reshape(pick.shape)
+    ret = x.reward[rows, pick] + pol.gamma_step * np.where(x.terminal[rows, pick], 0.0, vc)
+    ret = np.where(pol.allowed(x)[rows, pick], ret, -np.inf)
+    return v_nodes / depth + (depth - 1) / depth * ret.max(axis=1)
+
+
+def plan(pol: Any, state: Any, root: Any, mf: torch.Tensor | None) -> np.ndarray:
+    """RGL's decision (``model_predictive_rl.py`` ``predict``): every action's one-step value
+    ``r + g V(s_a)`` (the reward of the transition against the state predictor's pedestrians),
+    the best ``w`` kept (action clipping), each scored ``r + g V_planning(s_a, d, w)``;
+    ``(E, A)`` scores, ``-inf`` for the actions not kept. Depth 1 is the one-step lookahead
+    over every action."""
+    d, w = pol.cfg.depth, pol.cfg.width
+    x = pol.expand(state, root)
+    v = _values(pol, x, mf, root.env)
+    one = _one_step(pol, x, v)
+    if d <= 1:
+        return one
+    pick = top_actions(one, w)
+    rows = np.arange(len(root.env))[:, None]
+    child = pol.children(root, x, pick)
+    vp = v_planning(pol, state, child, v[rows, pick].reshape(-1), d, w, mf).reshape(pick.shape)
+    q = np.full_like(one, -np.inf)
+    ret = x.reward[rows, pick] + pol.gamma_step * np.where(x.terminal[rows, pick], 0.0, vp)
+    q[rows, pick] = np.where(np.isfinite(one[rows, pick]), ret, -np.inf)
+    return q
+
+
+def bootstrap(model: Any, target: Any, nb: dict[str, Any]) -> torch.Tensor:
+    """The TD target's bootstrap: the target network's value of the n-th next state."""
+    mf = target.encode_map(nb["maps"], nb["goal_rel"])
+    return target.evaluate(nb["robot"], nb["humans"], nb["mask"], mf)

@@ -31,12 +31,15 @@ of ``[..., N + 1, N + 1, 64]``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
+import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import nn
 
 from heronav.common.config import ConfigBase, ConfigError, bounded
+from heronav.policies.graph_policy import top_actions
 from heronav.policies.rgl import (
     HUMAN_FEATURES,
     ROBOT_FEATURES,
@@ -228,3 +231,54 @@ class SGD3QNStatePredictor(nn.Module):
         pred = self.motion(self.graph(robot, humans, mask)[..., 1:, :])
         vis = mask.expand(pred.shape[:-1]).unsqueeze(-1)
         return torch.where(vis, pred, torch.zeros_like(pred))
+
+
+# ------------------------------------------------------------------------------ planning
+def _q(pol: Any, nodes: Any, mf: torch.Tensor | None) -> np.ndarray:
+    """``(B, A)`` the Q network on ``B`` nodes."""
+    q = pol.model.evaluate(
+        nodes.robot, nodes.humans, nodes.mask, None if mf is None else mf[nodes.env]
+    )
+    return q.numpy().astype(np.float64)
+
+
+def _scores(
+    pol: Any, state: Any, nodes: Any, q: np.ndarray, depth: int, width: int,
+    mf: torch.Tensor | None,
+) -> np.ndarray:  # fmt: skip
+    """SG-D3QN's ``V_planning`` below a node set (``tree_searchrl.py``): the ``w`` actions of
+    highest Q (of those left in), each scored ``(r + g V(s_a) + Q(s, a)) / 2`` with
+    ``V(s_a)`` the best score one level down at half the width (``max_a Q`` at the last
+    level), no bootstrap on terminal steps; ``(B, A)``, ``-inf`` for the others."""
+    x = pol.expand(state, nodes)
+    qm = np.where(pol.allowed(x), q, -np.inf)
+    pick = top_actions(qm, width)
+    rows = np.arange(len(nodes.env))[:, None]
+    child = pol.children(nodes, x, pick)
+    qc = _q(pol, child, mf)
+    if depth <= 1:
+        vc = qc.max(axis=1)
+    else:
+        vc = _scores(pol, state, child, qc, depth - 1, max(1, width // 2), mf).max(axis=1)
+    vc = vc.reshape(pick.shape)
+    ret = (x.reward[rows, pick] + pol.gamma_step * np.where(x.terminal[rows, pick], 0.0, vc)
+           + q[rows, pick]) / 2  # fmt: skip
+    out = np.full_like(q, -np.inf)
+    out[rows, pick] = np.where(np.isfinite(qm[rows, pick]), ret, -np.inf)
+    return out
+
+
+def plan(pol: Any, state: Any, root: Any, mf: torch.Tensor | None) -> np.ndarray:
+    """SG-D3QN's online tree search from the observed states (depth ``d``, width ``w``
+    halving per level; the reward of each predicted step is the env's own, against the state
+    predictor's pedestrians): ``(E, A)`` scores, ``-inf`` outside the searched actions."""
+    return _scores(pol, state, root, _q(pol, root, mf), pol.cfg.depth, pol.cfg.width, mf)
+
+
+def bootstrap(model: Any, target: Any, nb: dict[str, Any]) -> torch.Tensor:
+    """Double DQN: the target network's Q of the online network's best action in the n-th
+    next state."""
+    mf = model.encode_map(nb["maps"], nb["goal_rel"])
+    best = model.evaluate(nb["robot"], nb["humans"], nb["mask"], mf).argmax(dim=1, keepdim=True)
+    tmf = target.encode_map(nb["maps"], nb["goal_rel"])
+    return target.evaluate(nb["robot"], nb["humans"], nb["mask"], tmf).gather(1, best)[:, 0]

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from heronav.common.config import ConfigBase, ConfigError, bounded
+from heronav.policies.graph_policy import GraphConfig
 from heronav.policies.lookahead import HeroConfig
 from heronav.sim.config import EnvConfig
 
@@ -75,12 +76,18 @@ class RLConfig(ConfigBase):
 
 @dataclass(frozen=True)
 class PolicyTrainConfig(ConfigBase):
-    """A training run of the HERO policy: the env, the policy and both phases (imitation, RL)."""
+    """A training run of a learned policy (HERO or a graph baseline): the env, the policy and
+    both phases (imitation, RL)."""
 
     env: EnvConfig = field(default_factory=EnvConfig)
     """The env trained in (its reward is the one of the tables)."""
+    method: Literal["hero", "rgl", "sg-d3qn", "ir-re3"] = "hero"
+    """Which policy: HERO (``hero``) or a graph baseline (its ``graph`` section)."""
     hero: HeroConfig = field(default_factory=HeroConfig)
-    """The policy and network."""
+    """The HERO policy and network."""
+    graph: GraphConfig = field(default_factory=GraphConfig)
+    """The graph baseline (with ``method`` one of ``rgl``, ``sg-d3qn``, ``ir-re3``; its
+    ``method`` field must agree)."""
     il: ILConfig = field(default_factory=ILConfig)
     """Imitation warm start."""
     rl: RLConfig = field(default_factory=RLConfig)
@@ -92,10 +99,16 @@ class PolicyTrainConfig(ConfigBase):
     """Torch threads."""
 
     def _validate(self) -> None:
-        if self.hero.map_source == "cumulative" and not self.env.observation.cumulative_map:
+        if self.method != "hero" and self.graph.method != self.method:
             raise ConfigError(
-                "PolicyTrainConfig.hero.map_source: 'cumulative' needs "
-                "env.observation.cumulative_map"
+                f"PolicyTrainConfig.graph.method: {self.graph.method!r} differs from method "
+                f"{self.method!r}"
+            )
+        map_source = self.hero.map_source if self.method == "hero" else self.graph.map_source
+        if map_source == "cumulative" and not self.env.observation.cumulative_map:
+            raise ConfigError(
+                f"PolicyTrainConfig.{'hero' if self.method == 'hero' else 'graph'}.map_source: "
+                "'cumulative' needs env.observation.cumulative_map"
             )
         if self.env.action != "discrete":
             raise ConfigError("PolicyTrainConfig.env.action: the lookahead needs 'discrete'")

@@ -35,10 +35,13 @@ from heronav.evaluation import evaluate, summarize
 from heronav.evaluation.seeds import episode_seeds
 from heronav.policies import make_policy
 from heronav.policies.clairvoyant import ClairvoyantExpert
+from heronav.policies.graph_checkpoint import save_graph_checkpoint
+from heronav.policies.graph_policy import GraphModel, GraphPolicy, nearest_action
 from heronav.policies.lookahead import HeroModel, HeroPolicy, save_checkpoint
-from heronav.sim import OUTCOMES, Simulator, continuous_to_params
+from heronav.sim import OUTCOMES, Simulator, action_table, continuous_to_params
 from heronav.train.config import PolicyTrainConfig
-from heronav.train.replay import ReplayBuffer
+from heronav.train.graph_update import graph_update
+from heronav.train.replay import GraphReplay, ReplayBuffer
 
 LOG_FIELDS = (
     "phase",
@@ -74,26 +77,46 @@ class Trainer:
         self.out = Path(out)
         self.env_cfg = cfg.env
         torch.manual_seed(cfg.seed)
-        self.model = HeroModel(cfg.hero, cfg.env)
+        self.graph = cfg.method != "hero"
+        if self.graph:
+            rb = cfg.env.robot
+            n_actions = len(action_table(rb.v_pref, rb.kinematics, rb.rotation_max_rad))
+            self.model: Any = GraphModel(cfg.graph, cfg.env, n_actions)
+            self.policy: Any = GraphPolicy(self.model, cfg.env)
+            params = self.model.value_params()
+        else:
+            self.model = HeroModel(cfg.hero, cfg.env)
+            self.policy = HeroPolicy(self.model, cfg.env, predictor=predictor)
+            params = list(self.model.parameters())
         self.target = copy.deepcopy(self.model).eval()
-        self.policy = HeroPolicy(self.model, cfg.env, predictor=predictor)
         # foreach: one multi-tensor update for all ~50 parameter tensors (the same Adam).
-        self.opt = torch.optim.Adam(self.model.parameters(), lr=cfg.il.lr, foreach=True)
+        self.opt = torch.optim.Adam(params, lr=cfg.il.lr, foreach=True)
+        self.pred_opt = (
+            torch.optim.Adam(self.model.predictor.parameters(), lr=cfg.graph.predictor_lr)
+            if self.graph
+            else None
+        )
         self.sim = Simulator(cfg.env, cfg.rl.n_env)
         self.state = self.sim.new_state()
-        net = self.model.value
         map_shape = None
-        if cfg.hero.map_source != "none":
+        if (cfg.graph.map_source if self.graph else cfg.hero.map_source) != "none":
             o = self._probe()
             assert o.window is not None
             map_shape = tuple(o.window.shape[1:])
-        self.buffer = ReplayBuffer(
-            cfg.rl.buffer,
-            n_humans=cfg.env.scenario.max_humans,
-            human_features=cfg.hero.net.human_features,
-            hidden=net.hidden_size,
-            map_shape=map_shape,  # type: ignore[arg-type]
-        )
+        if self.graph:
+            self.buffer: Any = GraphReplay(
+                cfg.rl.buffer,
+                n_humans=cfg.env.scenario.max_humans,
+                map_shape=map_shape,  # type: ignore[arg-type]
+            )
+        else:
+            self.buffer = ReplayBuffer(
+                cfg.rl.buffer,
+                n_humans=cfg.env.scenario.max_humans,
+                human_features=cfg.hero.net.human_features,
+                hidden=self.model.value.hidden_size,
+                map_shape=map_shape,  # type: ignore[arg-type]
+            )
         self.rng = np.random.default_rng([cfg.seed, 20_231])
         self.progress: dict[str, Any] = {
             "il_episodes": 0,
@@ -145,6 +168,9 @@ class Trainer:
         after = np.full(ne, -1)
         table = pol.table
         rb = self.env_cfg.robot
+        scale = np.array([rb.v_pref, rb.v_pref if rb.kinematics == "holonomic" else 1.0])
+        if rb.kinematics != "holonomic":
+            scale[1] = max(rb.rotation_max_rad, 1e-9)
         steps = 0
         while True:
             o = pol.observe(sim, st)
@@ -155,15 +181,15 @@ class Trainer:
                 pol.advance(st, o)
                 cont = expert.actions(sim, st)
                 params = continuous_to_params(cont, rb.v_pref, rb.kinematics, rb.rotation_max_rad)
-            h_in = pol.h_in
+                act = nearest_action(table, params, scale)
             for e in pending:
-                after[e] = buf.add(o.current, e, h_in, o.window)
+                after[e] = self._add(o, e)
                 buf.link(prev[e], after[e])
             pending = []
             if not running.any():
                 break
             for e in np.flatnonzero(running):
-                j = buf.add(o.current, e, h_in, o.window)
+                j = self._add(o, e)
                 if prev[e] >= 0:
                     buf.link(prev[e], j)
                 prev[e] = j
@@ -174,7 +200,7 @@ class Trainer:
             for e in np.flatnonzero(running):
                 steps += 1
                 end = bool(ev.terminated[e]) or (timeout_terminal and bool(ev.truncated[e]))
-                buf.set_transition(prev[e], float(ev.reward[e]), end)
+                buf.set_transition(prev[e], float(ev.reward[e]), end, int(act[e]))
                 rews[e].append(float(ev.reward[e]))
                 if ev.terminated[e] or ev.truncated[e]:
                     running[e] = False
@@ -200,6 +226,12 @@ class Trainer:
             "timeout": names.count("timeout") / k,
             "ar": float(np.mean(disc)),
         }
+
+    def _add(self, o: Any, e: int) -> int:
+        """Store env ``e`` of the observation ``o`` (HERO: with the GRU state entering it)."""
+        if self.graph:
+            return self.buffer.add(o, e)
+        return self.buffer.add(o.current, e, self.policy.h_in, o.window)
 
     # ------------------------------------------------------------------ updates
     def _inputs(self, net_model: HeroModel, idx: np.ndarray):
@@ -229,6 +261,10 @@ class Trainer:
         if pool.size == 0:
             return float("nan")
         idx = self.rng.choice(pool, size=min(b, pool.size), replace=pool.size < b)
+        if self.graph:
+            loss = graph_update(self, phase, idx)
+            self._count_update(phase)
+            return loss
         c, h, map_loss = self._inputs(self.model, idx)
         v = self.model.value(c, h)[0][:, 0]
         if phase == "il":
@@ -248,10 +284,13 @@ class Trainer:
                 self.model.parameters(), self.cfg.rl.grad_clip, foreach=True
             )
         self.opt.step()
+        self._count_update(phase)
+        return float(loss.detach())
+
+    def _count_update(self, phase: str) -> None:
         self.progress["updates" if phase == "rl" else "il_updates"] += 1
         if phase == "rl" and self.progress["updates"] % self.cfg.rl.target_every == 0:
             self.target.load_state_dict(self.model.state_dict())
-        return float(loss.detach())
 
     def epsilon(self) -> float:
         """Linear decay over ``epsilon_episodes`` RL episodes."""
@@ -308,14 +347,14 @@ class Trainer:
         if tmp.exists():
             shutil.rmtree(tmp)
         tmp.mkdir(parents=True)
-        save_torch(
-            {
-                "model": self.model.state_dict(),
-                "target": self.target.state_dict(),
-                "opt": self.opt.state_dict(),
-            },
-            tmp / "train_state.pt",
-        )
+        states = {
+            "model": self.model.state_dict(),
+            "target": self.target.state_dict(),
+            "opt": self.opt.state_dict(),
+        }
+        if self.pred_opt is not None:
+            states["pred_opt"] = self.pred_opt.state_dict()
+        save_torch(states, tmp / "train_state.pt")
         self.buffer.save(tmp / "replay.npz")
         prog = dict(self.progress)
         prog["rng"] = self.rng.bit_generator.state
@@ -329,7 +368,7 @@ class Trainer:
         tmp.rename(cur)
         if old.exists():
             shutil.rmtree(old)
-        save_checkpoint(self.out / "last.pt", self.model, self.env_cfg, progress=_plain(prog))
+        self._checkpoint(self.out / "last.pt", progress=_plain(prog))
 
     def load(self) -> bool:
         """Restore the last resume state; False when there is none."""
@@ -338,10 +377,13 @@ class Trainer:
             cur = self.out / "resume.old"
             if not (cur / "progress.json").exists():
                 return False
-        st = load_torch(cur / "train_state.pt", keys=("model", "target", "opt"))
+        keys = ("model", "target", "opt", *(("pred_opt",) if self.pred_opt is not None else ()))
+        st = load_torch(cur / "train_state.pt", keys=keys)
         self.model.load_state_dict(st["model"])
         self.target.load_state_dict(st["target"])
         self.opt.load_state_dict(st["opt"])
+        if self.pred_opt is not None:
+            self.pred_opt.load_state_dict(st["pred_opt"])
         self.buffer.load(cur / "replay.npz")
         prog = json.loads((cur / "progress.json").read_text())
         self.rng.bit_generator.state = prog.pop("rng")
@@ -468,16 +510,17 @@ class Trainer:
         # Every validated model is kept (~0.5 MB each), so that the choice among them can be
         # re-made on more episodes than the periodic validation's (docs/decisions.md
         # "Training length").
-        save_checkpoint(
-            self.out / "checkpoints" / f"rl_{pr['episodes']:06d}.pt",
-            self.model,
-            self.env_cfg,
-            **extra,
-        )
+        self._checkpoint(self.out / "checkpoints" / f"rl_{pr['episodes']:06d}.pt", **extra)
         if (s["sr"], s["ar"]) > (pr["best_sr"], pr["best_ar"]):
             pr["best_sr"], pr["best_ar"] = float(s["sr"]), float(s["ar"])
-            save_checkpoint(self.out / "best.pt", self.model, self.env_cfg, **extra)
+            self._checkpoint(self.out / "best.pt", **extra)
         return s
+
+    def _checkpoint(self, path: Path, **extra: Any) -> None:
+        if self.graph:
+            save_graph_checkpoint(path, self.model, self.env_cfg, **extra)
+        else:
+            save_checkpoint(path, self.model, self.env_cfg, **extra)
 
 
 def _jsonable(v: Any) -> Any:

@@ -1,0 +1,72 @@
+"""Checkpoints of the graph baselines (RGL, SG-D3QN, IR-RE3): the model with the configs it
+was trained with, and the shipped models."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from heronav.common.checkpoints import load_torch, save_torch
+from heronav.common.errors import FileFormatError
+from heronav.policies.graph_policy import METHODS, GraphConfig, GraphModel
+from heronav.sim import EnvConfig, action_table
+
+FORMAT = "heronav.graph/1"
+
+WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
+"""Shipped checkpoints (``<method>-crowd.pt``, ``<method>-{l,g}-env.pt``)."""
+
+
+def save_graph_checkpoint(
+    path: str | Path, model: GraphModel, env_cfg: EnvConfig, **extra: Any
+) -> None:
+    """Write the model with its configs, atomically
+    (:func:`heronav.common.checkpoints.save_torch`)."""
+    payload = {
+        "format": FORMAT,
+        "graph": model.cfg.to_dict(),
+        "env": env_cfg.to_dict(),
+        "state_dict": model.state_dict(),
+        **extra,
+    }
+    save_torch(payload, path)
+
+
+def load_graph_checkpoint(path: str | Path) -> tuple[GraphModel, EnvConfig, dict[str, Any]]:
+    """Read a checkpoint written by :func:`save_graph_checkpoint` (``weights_only=True``)."""
+    payload = load_torch(path)
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        raise FileFormatError(f"checkpoint: {path} is not a graph baseline checkpoint ({FORMAT})")
+    cfg = GraphConfig.from_dict(payload["graph"])
+    env_cfg = EnvConfig.from_dict(payload["env"])
+    rb = env_cfg.robot
+    model = GraphModel(
+        cfg, env_cfg, len(action_table(rb.v_pref, rb.kinematics, rb.rotation_max_rad))
+    )
+    model.load_state_dict(payload["state_dict"])
+    extra = {k: v for k, v in payload.items() if k not in ("graph", "env", "state_dict", "format")}
+    return model, env_cfg, extra
+
+
+def shipped_graph_checkpoint(method: str, kind: str, variant: str = "l") -> Path:
+    """The shipped model of a method (``rgl`` / ``sg-d3qn`` / ``ir-re3``), a scenario kind
+    (``crowd`` / ``crowd+env`` / ``dataset``, the last the crowd model) and, in layouts, a
+    variant (l / g)."""
+    if method not in METHODS:
+        raise ValueError(f"method: {method!r} is not one of {list(METHODS)}")
+    if variant not in ("l", "g"):
+        raise ValueError(f"variant: {variant!r} is not one of ['l', 'g']")
+    if kind not in ("crowd", "crowd+env", "dataset"):
+        raise ValueError(f"kind: {kind!r} is not one of ['crowd', 'crowd+env', 'dataset']")
+    name = f"{method}-{variant}-env.pt" if kind == "crowd+env" else f"{method}-crowd.pt"
+    path = WEIGHTS_DIR / name
+    if not path.is_file():
+        shipped = sorted(p.name for p in WEIGHTS_DIR.glob("*.pt")) if WEIGHTS_DIR.is_dir() else []
+        raise FileNotFoundError(
+            f"no shipped {method} model for {kind!r} ({name}); shipped: {shipped}; "
+            "pass --checkpoint"
+        )
+    return path
+
+
+__all__ = ["load_graph_checkpoint", "save_graph_checkpoint", "shipped_graph_checkpoint"]
