@@ -1,4 +1,4 @@
-"""``heronav train``: imitation + RL training of the HERO policy (registered by ``heronav.cli``).
+"""``heronav train``: imitation + RL training of HERO or a graph baseline (registered by ``heronav.cli``).
 
 Torch and the trainer are imported inside the handler so that building the parser stays light.
 """
@@ -15,7 +15,7 @@ from heronav.common.errors import command, nonnegative_int
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``train`` parser."""
-    p = subparsers.add_parser("train", help="train the HERO policy (imitation, then RL)")
+    p = subparsers.add_parser("train", help="train HERO or a graph baseline (imitation, then RL)")
     p.add_argument("--config", required=True, help="PolicyTrainConfig YAML (configs/hero-*.yaml)")
     p.add_argument("--out", default=None, help="run directory (default runs/hero/<config name>)")
     p.add_argument(

@@ -63,7 +63,8 @@ def predictor_loss(model: Any, buf: Any, idx: np.ndarray) -> torch.Tensor | None
     ok &= buf.gen[np.maximum(nxt, 0)] == buf.nxt_gen[idx]
     if not ok.any():
         return None
-    src, dst = buf.batch(idx[ok]), buf.batch(nxt[ok])
+    keep = buf.slots(idx[ok], nxt[ok])  # the same slots in both: pedestrian by pedestrian
+    src, dst = buf.batch(idx[ok], keep), buf.batch(nxt[ok], keep)
     shift = (dst["pos"] - src["pos"]).to(torch.float32)[:, None]
     target = torch.cat((dst["humans"][..., :2] + shift, dst["humans"][..., 2:4]), dim=-1)
     both = src["mask"] & dst["mask"]

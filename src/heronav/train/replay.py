@@ -279,14 +279,28 @@ class GraphReplay(TransitionMemory):
         self._pack_map(i, o.window, e)
         return i
 
-    def batch(self, idx: np.ndarray) -> dict[str, torch.Tensor | None]:
+    def slots(self, *idx: np.ndarray) -> np.ndarray:
+        """The pedestrian slots visible in any of the records ``idx`` (at least one)."""
+        used = np.zeros(self.mask.shape[1], bool)
+        for i in idx:
+            used |= self.mask[i].any(axis=0)
+        keep = np.flatnonzero(used)
+        return keep if keep.size else np.zeros(1, np.int64)
+
+    def batch(
+        self, idx: np.ndarray, keep: np.ndarray | None = None
+    ) -> dict[str, torch.Tensor | None]:
         """The records ``idx`` as tensors: ``robot``, ``humans``, ``mask``, ``goal_rel``,
-        ``maps`` (or None), ``pos`` (float64)."""
+        ``maps`` (or None), ``pos`` (float64). Only the pedestrian slots ``keep`` (default:
+        :meth:`slots` of ``idx``) are taken: the graphs then have as many nodes as the most
+        crowded record, not ``max_humans``, and the networks give the same outputs (a masked
+        slot changes nothing)."""
         t = torch.from_numpy
+        keep = self.slots(idx) if keep is None else keep
         return {
             "robot": t(self.robot[idx]),
-            "humans": t(self.humans[idx]),
-            "mask": t(self.mask[idx]),
+            "humans": t(self.humans[idx][:, keep]),
+            "mask": t(self.mask[idx][:, keep]),
             "goal_rel": t(self.goal_rel[idx]),
             "pos": t(self.pos[idx]),
             "maps": None if self.map_shape is None else self._unpack_maps(idx, self.map_shape[0]),
