@@ -72,11 +72,12 @@ def _split(args: argparse.Namespace) -> str:
 
 
 def _add_common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--policy", choices=["orca", "planner", "hero"], default="orca")
+    p.add_argument("--policy", choices=["orca", "planner", "hero", "rgl", "sg-d3qn", "ir-re3"],
+                   default="orca")  # fmt: skip
     p.add_argument("--checkpoint", default=None,
-                   help="hero: a checkpoint (default: the shipped model)")  # fmt: skip
+                   help="a learned policy's checkpoint (default: the shipped model)")  # fmt: skip
     p.add_argument("--variant", choices=["l", "g"], default="l",
-                   help="hero without --checkpoint: the shipped -l or -g model")  # fmt: skip
+                   help="a learned policy without --checkpoint: the shipped -l or -g model")  # fmt: skip
     p.add_argument("--scenario", choices=["crowd", "crowd+env", "dataset"], default=None,
                    help="open space (crowd, the default), layouts (crowd+env) or the ETH/UCY "
                         "recordings replayed (dataset)")  # fmt: skip
@@ -217,6 +218,15 @@ def _method(args: argparse.Namespace, cfg: EnvConfig):
         path = args.checkpoint or shipped_checkpoint(cfg.scenario.kind, args.variant)
         opts = (("true_futures", True),) if args.true_futures else ()
         return MethodSpec("hero", checkpoint=str(path), options=opts)
+    if args.policy in ("rgl", "sg-d3qn", "ir-re3"):
+        if args.true_futures:
+            raise SystemExit("--true-futures: only for --policy hero")
+        from heronav.policies.graph_checkpoint import shipped_graph_checkpoint
+
+        path = args.checkpoint or shipped_graph_checkpoint(
+            args.policy, cfg.scenario.kind, args.variant
+        )
+        return MethodSpec(args.policy, checkpoint=str(path))
     if args.true_futures:
         raise SystemExit("--true-futures: only for --policy hero")
     opts = [("responsibility", args.responsibility)]
@@ -238,7 +248,7 @@ def run_eval(args: argparse.Namespace) -> int:
     cfg = _config(args)
     method = _method(args, cfg)
     # the env config of the run (a HERO model's observation); a bad checkpoint fails here
-    run_cfg = method.build(cfg)[1] if method.kind == "hero" else cfg
+    run_cfg = method.build(cfg)[1] if method.checkpoint is not None else cfg
     bar = None
     if not args.json:
         from tqdm import tqdm

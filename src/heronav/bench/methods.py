@@ -18,6 +18,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from heronav.bench.runners import MethodSpec
+from heronav.policies.graph_policy import DISPLAY, METHODS
+
+BASELINES: tuple[str, ...] = METHODS
+"""The graph baselines of the tables (RGL, SG-D3QN, IR-RE3)."""
 
 SEEDS: tuple[int, ...] = (0, 1, 2)
 """Training seeds of every learned method."""
@@ -60,9 +64,10 @@ _SHIPPED: dict[tuple[str, str], tuple[str, int]] = {
 }
 
 
-def _hero_runs(setting: str, stem: str, runs_dir: Path) -> tuple[Run, ...]:
-    """HERO runs of config ``configs/<stem>.yaml``: a trained ``best.pt`` of the seed under
-    ``runs_dir``, else the shipped model where it came from that seed, else missing."""
+def _hero_runs(setting: str, stem: str, runs_dir: Path, kind: str = "hero") -> tuple[Run, ...]:
+    """Runs of config ``configs/<stem>.yaml`` (a method of ``kind``: ``hero`` or a graph
+    baseline): a trained ``best.pt`` of the seed under ``runs_dir``, else the shipped model
+    where it came from that seed, else missing."""
     from heronav.policies.hero_checkpoint import WEIGHTS_DIR
 
     shipped = _SHIPPED.get((setting, stem))
@@ -72,7 +77,7 @@ def _hero_runs(setting: str, stem: str, runs_dir: Path) -> tuple[Run, ...]:
         if not path.is_file() and shipped is not None and shipped[1] == seed:
             path = WEIGHTS_DIR / shipped[0]
         if path.is_file():
-            out.append(Run(seed, MethodSpec("hero", checkpoint=str(path))))
+            out.append(Run(seed, MethodSpec(kind, checkpoint=str(path))))
         else:
             cmd = f"heronav train --config configs/{stem}.yaml --seed {seed}"
             out.append(Run(seed, None, cmd))
@@ -95,7 +100,6 @@ def methods(setting: str, *, table: int, runs_dir: str | Path = RUNS_DIR) -> tup
     else:
         ceiling_run = Run(None, None, "the clairvoyant search plans in layouts only (crowd+env)")
     ceiling = Method("ceiling", "", False, (ceiling_run,), "clairvoyant")
-    baselines_cmd = "the RGL / SG-D3QN / IR-RE3 baselines are not implemented yet"
     if setting in ("crowd", "dataset"):
         # the recordings are open space: the crowd models, not retrained on them (paper Table 2)
         hero = (Method("HERO", "l", True, _hero_runs("crowd", "hero-l-crowd", runs_dir)),)
@@ -110,10 +114,18 @@ def methods(setting: str, *, table: int, runs_dir: str | Path = RUNS_DIR) -> tup
             _missing("HERO", "g", "retraining HERO under the v2 -g information set"),
         )
         suffixes = ("l", "g")
+    names = ("rgl",) if table == 2 else BASELINES
+    if setting == "crowd+env":
+        base = tuple(
+            Method(DISPLAY[m], s, True, _hero_runs(setting, f"{m}-{s}-env", runs_dir, m))
+            for m in names
+            for s in suffixes
+        )
+    else:  # open space: the crowd models (no map)
+        base = tuple(
+            Method(DISPLAY[m], "", True, _hero_runs("crowd", f"{m}-crowd", runs_dir, m))
+            for m in names
+        )
     if table == 2:
-        rgl = tuple(_missing("RGL", s, baselines_cmd) for s in suffixes)
-        return (classical[0], *rgl, *hero, ceiling)
-    others = tuple(
-        _missing(name, s, baselines_cmd) for name in ("RGL", "SG-D3QN", "IR-RE3") for s in suffixes
-    )
-    return (*classical, *others, *hero, ceiling)
+        return (classical[0], *base, *hero, ceiling)
+    return (*classical, *base, *hero, ceiling)

@@ -26,7 +26,11 @@ BACKENDS: tuple[str, ...] = ("serial", "process", "ray")
 """The runners."""
 CHUNK_EPISODES: int = 100
 """Episodes per chunk (a unit of work of every runner)."""
-METHOD_KINDS: tuple[str, ...] = ("orca", "planner", "hero", "clairvoyant")
+METHOD_KINDS: tuple[str, ...] = (
+    "orca", "planner", "hero", "rgl", "sg-d3qn", "ir-re3", "clairvoyant",
+)  # fmt: skip
+LEARNED_KINDS: tuple[str, ...] = ("hero", "rgl", "sg-d3qn", "ir-re3")
+"""Kinds evaluated from a checkpoint."""
 """Methods a :class:`MethodSpec` can build."""
 
 
@@ -36,9 +40,10 @@ class MethodSpec:
 
     Args:
         kind: ``orca`` (ORCA*), ``planner`` (geodesic waypoints + ORCA), ``hero`` (a HERO
-            checkpoint) or ``clairvoyant`` (the ceiling: plans that know the crowd's future,
+            checkpoint), ``rgl`` / ``sg-d3qn`` / ``ir-re3`` (a graph baseline's checkpoint) or
+            ``clairvoyant`` (the ceiling: plans that know the crowd's future,
             :mod:`heronav.bench.clairvoyant`).
-        checkpoint: ``hero``: the checkpoint file.
+        checkpoint: the learned kinds' checkpoint file.
         options: keyword arguments of the policy (``orca``/``planner``:
             ``responsibility``, ``time_horizon_obst``; ``hero``: ``true_futures``).
     """
@@ -50,8 +55,11 @@ class MethodSpec:
     def __post_init__(self) -> None:
         if self.kind not in METHOD_KINDS:
             raise ValueError(f"MethodSpec.kind: {self.kind!r} is not one of {list(METHOD_KINDS)}")
-        if (self.kind == "hero") != (self.checkpoint is not None):
-            raise ValueError("MethodSpec.checkpoint: required for kind 'hero' and only for it")
+        if (self.kind in LEARNED_KINDS) != (self.checkpoint is not None):
+            raise ValueError(
+                f"MethodSpec.checkpoint: required for the kinds {list(LEARNED_KINDS)} and only "
+                "for them"
+            )
 
     def build(self, cfg: EnvConfig) -> tuple[Any, EnvConfig]:
         """The policy and the env config to run it in (a HERO model keeps the observation it
@@ -65,6 +73,17 @@ class MethodSpec:
             cfg = cfg.replace(observation=trained.observation)
             policy = HeroPolicy(model, cfg.replace(reward=trained.reward), **opts)
             return policy, cfg
+        if self.kind in LEARNED_KINDS:
+            from heronav.policies.graph_checkpoint import load_graph_checkpoint
+            from heronav.policies.graph_policy import GraphPolicy
+
+            model, trained, _ = load_graph_checkpoint(self.checkpoint)
+            if model.cfg.method != self.kind:
+                raise ValueError(
+                    f"checkpoint: {self.checkpoint} is a {model.cfg.method} model, not {self.kind}"
+                )
+            cfg = cfg.replace(observation=trained.observation)
+            return GraphPolicy(model, cfg.replace(reward=trained.reward), **opts), cfg
         if self.kind == "clairvoyant":
             raise ValueError("MethodSpec.build: the clairvoyant ceiling is run, not built")
         from heronav.policies import make_policy

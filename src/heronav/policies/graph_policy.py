@@ -92,6 +92,9 @@ class GraphConfig(ConfigBase):
     in layouts do (docs/decisions.md "Known obstacles")."""
     timeout_terminal: bool = True
     """The step limit takes no bootstrap (as HERO's)."""
+    il_margin: float = bounded(0.8, 0.0)
+    """SG-D3QN, IR-RE3: the margin of DQfD's large-margin loss in the imitation warm start
+    (:func:`heronav.train.graph_update.margin_loss`; DQfD's 0.8)."""
     predictor_lr: float = bounded(1e-3, 0.0)
     """Adam learning rate of the state predictor (trained beside the value, RGL 4.2)."""
     intrinsic_beta: float = bounded(0.1, 0.0)

@@ -19,8 +19,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 import torch.nn.functional as F
+from numba import njit
 from torch import nn
 
 from heronav.common.config import ConfigBase, bounded
@@ -107,25 +109,51 @@ class SocialChannel(nn.Module):
         """``robot [..., 8]``, ``humans [..., N, F_h]``, ``node_pos [..., N+1, 2]``,
         ``mask [..., N]`` bool -> ``F_sa [..., feature_width]``; ``adj``: :meth:`adjacency`
         of the same nodes when already known (the lookahead computes it with the inputs)."""
+        return self.out[2](self.mlp_hidden(robot, humans, node_pos, mask, adj))
+
+    def mlp_hidden(
+        self,
+        robot: torch.Tensor,
+        humans: torch.Tensor,
+        node_pos: torch.Tensor,
+        mask: torch.Tensor,
+        adj: torch.Tensor | None = None,
+    ) -> torch.Tensor:
+        """:meth:`forward` without the output MLP's last (linear) layer: its hidden layer
+        ``[..., feature_width]``, which :class:`HeroValueNet` folds into the fusion layer."""
         a = self.adjacency(node_pos, mask) if adj is None else adj
+        # A hidden pedestrian's node has no edges, only its self loop (a_jj = 1). Dropping that
+        # loop too (zeroing its row) leaves every visible node's output as it was (no visible
+        # row reads a hidden column) and makes the hidden nodes' outputs exactly 0 after each
+        # ReLU. Since the outputs are >= 0, the max over all pedestrian nodes is then the max
+        # over the visible ones, and 0 where none is visible: the masked max pooling without
+        # a masked copy of the node features (the adjacency is 8x smaller than they are).
+        vis = torch.cat((torch.ones_like(mask[..., :1]), mask), dim=-1).to(a.dtype)
+        a = a * vis.unsqueeze(-1)
         # The embeddings' last layers and the first GCN layer's weight compose to one linear
         # map (no activation between them): W1 (A2 x + c2) + b1 = (W1 A2) x + (W1 c2 + b1).
         # Exactly the same function, one matrix product per node fewer.
         lin1 = self.gcn[0]
         z = [
             F.linear(
-                torch.relu(emb[0](x)),
+                emb[0](x).relu_(),
                 lin1.weight @ emb[2].weight,
                 lin1.weight @ emb[2].bias + lin1.bias,
             )
             for emb, x in ((self.embed_robot, robot.unsqueeze(-2)), (self.embed_human, humans))
         ]
-        h = torch.relu(a @ torch.cat(z, dim=-2))
-        h = torch.relu(a @ self.gcn[1](h))
-        neg = torch.finfo(h.dtype).min
-        pooled = h[..., 1:, :].masked_fill(~mask.unsqueeze(-1), neg).amax(dim=-2)
-        pooled = torch.where(mask.any(dim=-1, keepdim=True), pooled, torch.zeros_like(pooled))
-        return self.out(torch.cat((h[..., 0, :], pooled), dim=-1))
+        # In-place ReLUs: the products' outputs are not needed for their gradients.
+        h = torch.matmul(a, torch.cat(z, dim=-2)).relu_()
+        h = torch.matmul(a, self.gcn[1](h)).relu_()
+        pooled = h[..., 1:, :].amax(dim=-2)
+        # out[0] of [h_robot, pooled] as two products by the halves of its weight: no
+        # concatenated copy (h_robot is a strided view of h).
+        w = h.shape[-1]
+        lin = self.out[0]
+        flat = h.view(-1, h.shape[-2] * w)
+        y = torch.addmm(lin.bias, flat[:, :w], lin.weight[:, :w].t())
+        y = y.addmm_(pooled.view(-1, w), lin.weight[:, w:].t()).relu_()
+        return y.view(*h.shape[:-2], -1)
 
 
 class MapChannel(nn.Module):
@@ -198,23 +226,139 @@ class MapChannel(nn.Module):
         self, feats: list[torch.Tensor], offset: torch.Tensor, angle: torch.Tensor
     ) -> torch.Tensor:
         """``F_mg [B, A, feature_width]`` at candidate poses ``offset [B, A, 2]`` (metres from the
-        window centre) with the goal frames' angles ``angle [B, A]``."""
+        window centre) with the goal frames' angles ``angle [B, A]``: every decoder level
+        sampled bilinearly (border padding; ``F.grid_sample`` with ``align_corners=False``) on
+        the ``G x G`` grid, then the MLP."""
+        return self.mlp[2](self.mlp_hidden(feats, offset, angle))
+
+    def mlp_hidden(
+        self, feats: list[torch.Tensor], offset: torch.Tensor, angle: torch.Tensor
+    ) -> torch.Tensor:
+        """:meth:`sample` without the MLP's last (linear) layer: its hidden layer
+        ``[B, A, feature_width]``, which :class:`HeroValueNet` folds into the fusion layer."""
         b, a = angle.shape
         cos, sin = torch.cos(angle), torch.sin(angle)
         u, v = self.grid_uv[..., 0] * self.sample_m, self.grid_uv[..., 1] * self.sample_m
         x = offset[..., 0, None, None] + cos[..., None, None] * u - sin[..., None, None] * v
         y = offset[..., 1, None, None] + sin[..., None, None] * u + cos[..., None, None] * v
-        grid = torch.stack((x, y), dim=-1) * (2.0 / self.window_m)  # [B, A, G, G, 2]
-        g = grid.shape[2]
-        grid = grid.reshape(b, a * g, g, 2)
-        parts = [
-            F.grid_sample(f, grid, mode="bilinear", padding_mode="border", align_corners=False)
-            .reshape(b, f.shape[1], a, g * g)
-            .permute(0, 2, 1, 3)
-            .reshape(b, a, -1)
-            for f in feats
-        ]
-        return self.mlp(torch.cat(parts, dim=-1))
+        n_lvl, ch, p = len(feats), feats[0].shape[1], self.grid_uv.shape[0] ** 2
+        scale = 2.0 / self.window_m
+        gx, gy = (x * scale).reshape(b, a, p), (y * scale).reshape(b, a, p)
+        # Every level in one channels-last table [B, sum H W, C] (a few kB), sampled by one
+        # kernel: the per-point coordinate work is done once per level and env, the result
+        # is already in the MLP's row layout (no per-level outputs, permutes and concatenation).
+        table = torch.cat([f.flatten(2) for f in feats], dim=2).transpose(1, 2).contiguous()
+        samples = _BilinearSample.apply(table, gx, gy, tuple(f.shape[-2:] for f in feats))
+        # The samples are ordered (level, point, channel); the MLP's first layer reads
+        # (level, channel, point) (grid_sample's layout): its weight's columns are permuted to
+        # match, the same parameters and the same function.
+        lin = self.mlp[0]
+        w0 = lin.weight.view(-1, n_lvl, ch, p).transpose(2, 3).reshape(lin.weight.shape[0], -1)
+        out = torch.addmm(lin.bias, samples.view(b * a, -1), w0.t()).relu_()
+        return out.view(b, a, -1)
+
+
+@njit(cache=True, error_model="numpy")
+def _bilinear_corners(gx, gy, hgt, wid, start, r0, r1, dx, wx, wy):
+    """Border-padded bilinear taps of the points ``gx, gy [Q]`` (normalised to [-1, 1]) on a
+    level of ``hgt x wid`` cells whose rows start at ``start`` of the table: the top-left and
+    bottom-left rows ``r0, r1``, the column step ``dx`` (0 on the last column) and the
+    fractions ``wx, wy``, as ``F.grid_sample`` (``align_corners=False``) forms them:
+    ``ix = (g + 1) W/2 - 1/2`` clamped to ``[0, W - 1]``, weights ``1 - f`` and ``f``."""
+    one, half, zero = np.float32(1.0), np.float32(0.5), np.float32(0.0)
+    hf, wf = np.float32(hgt), np.float32(wid)
+    for q in range(gx.shape[0]):
+        ix = min(max((gx[q] + one) * (wf * half) - half, zero), wf - one)
+        iy = min(max((gy[q] + one) * (hf * half) - half, zero), hf - one)
+        x0, y0 = np.floor(ix), np.floor(iy)
+        wx[q], wy[q] = ix - x0, iy - y0
+        xi, yi = np.int64(x0), np.int64(y0)
+        r0[q] = start + yi * wid + xi
+        r1[q] = start + min(yi + 1, hgt - 1) * wid + xi
+        dx[q] = min(xi + 1, wid - 1) - xi
+
+
+@njit(cache=True, error_model="numpy")
+def _bilinear_kernel(table, gx, gy, hgt, wid, start, out, grad):
+    """``out [B, A, L, P, C]`` = the bilinear samples of ``table [B, R, C]`` at the points
+    ``gx, gy [B, A, P]`` on each level (``grad=False``); with ``grad=True`` the adjoint:
+    ``out`` is the gradient of the samples, and ``table`` (zeroed by the caller) receives
+    the gradient of the table. One pass of coordinates per env and level (vectorised), then
+    the taps, nw ne sw se summed in grid_sample's order."""
+    n_env, n_cand, n_pt = gx.shape
+    n_ch, nq = table.shape[2], n_cand * n_pt
+    r0, r1, dx = np.empty(nq, np.int64), np.empty(nq, np.int64), np.empty(nq, np.int64)
+    wx, wy = np.empty(nq, gx.dtype), np.empty(nq, gx.dtype)
+    one = np.float32(1.0)
+    for b in range(n_env):
+        tb, ob = table[b], out[b]
+        for lvl in range(start.shape[0]):
+            _bilinear_corners(
+                gx[b].reshape(-1), gy[b].reshape(-1), hgt[lvl], wid[lvl], start[lvl],
+                r0, r1, dx, wx, wy,
+            )  # fmt: skip
+            for a in range(n_cand):
+                for p in range(n_pt):
+                    q = a * n_pt + p
+                    fx, fy = wx[q], wy[q]
+                    nw, ne, sw, se = (
+                        (one - fy) * (one - fx),
+                        (one - fy) * fx,
+                        fy * (one - fx),
+                        fy * fx,
+                    )
+                    i0, i1, d = r0[q], r1[q], dx[q]
+                    o = ob[a, lvl, p]
+                    if grad:
+                        for c in range(n_ch):
+                            tb[i0, c] += nw * o[c]
+                            tb[i0 + d, c] += ne * o[c]
+                            tb[i1, c] += sw * o[c]
+                            tb[i1 + d, c] += se * o[c]
+                    else:
+                        for c in range(n_ch):
+                            o[c] = (
+                                tb[i0, c] * nw
+                                + tb[i0 + d, c] * ne
+                                + tb[i1, c] * sw
+                                + tb[i1 + d, c] * se
+                            )
+
+
+class _BilinearSample(torch.autograd.Function):
+    """``F.grid_sample`` (bilinear, border padding, ``align_corners=False``) of every level of
+    a channels-last table ``[B, R, C]`` (the levels' ``H x W`` cells one after the other) at
+    the points ``gx, gy [B, A, P]`` -> ``[B, A, L, P, C]``, differentiable in the table (the
+    points are inputs of the network, no gradient flows to them)."""
+
+    @staticmethod
+    def forward(ctx, table, gx, gy, dims):  # noqa: ANN001, ANN205
+        hgt = np.array([d[0] for d in dims], dtype=np.int64)
+        wid = np.array([d[1] for d in dims], dtype=np.int64)
+        start = np.concatenate(([0], np.cumsum(hgt * wid)[:-1])).astype(np.int64)
+        if int((hgt * wid).sum()) != table.shape[1]:
+            raise ValueError(f"table: {table.shape[1]} rows for levels of {dims}")
+        gx, gy = gx.detach().contiguous(), gy.detach().contiguous()
+        b, a, p = gx.shape
+        out = table.new_empty(b, a, len(dims), p, table.shape[2])
+        _bilinear_kernel(
+            table.detach().contiguous().numpy(), gx.numpy(), gy.numpy(), hgt, wid, start,
+            out.numpy(), False,
+        )  # fmt: skip
+        ctx.save_for_backward(gx, gy)
+        ctx.geometry = (hgt, wid, start, table.shape)
+        return out
+
+    @staticmethod
+    def backward(ctx, grad_out):  # noqa: ANN001, ANN205
+        gx, gy = ctx.saved_tensors
+        hgt, wid, start, shape = ctx.geometry
+        grad = grad_out.new_zeros(shape)
+        _bilinear_kernel(
+            grad.numpy(), gx.numpy(), gy.numpy(), hgt, wid, start,
+            grad_out.detach().contiguous().numpy(), True,
+        )  # fmt: skip
+        return grad, None, None, None
 
 
 @dataclass
@@ -289,7 +433,8 @@ class HeroValueNet(nn.Module):
         """Values ``[B, A]`` and GRU states ``[B, A, H]`` of the candidates, from the episode's
         state ``h [B, H]`` (zeros at the start, or always with ``recurrent=False``); ``feats``:
         :meth:`encode` of the same window (computed here when omitted)."""
-        return self._recur(self._fused(c, feats), h)
+        hh = self._gru(self._gates_in(self._fused(c, feats)), h)
+        return self.head(hh).squeeze(-1), hh
 
     def lookahead(
         self, cur: Candidates, cand: Candidates, h: torch.Tensor, feats: list[torch.Tensor] | None
@@ -297,8 +442,9 @@ class HeroValueNet(nn.Module):
         """One decision of Eq. 1: the GRU state after the observed state ``cur`` (``A = 1``)
         ``[B, H]``, and the values ``[B, A]`` of the candidates ``cand`` entered from it.
 
-        Equal to ``forward(cur, h)`` then ``forward(cand, h_now)``, but the channels and the
-        fusion run once over the ``1 + A`` states (the GRU steps stay in order)."""
+        Equal to ``forward(cur, h)`` then ``forward(cand, h_now)``, but the channels, the
+        fusion and the GRU's input products run once over the ``1 + A`` states (the GRU steps
+        stay in order)."""
         both = Candidates(
             robot=torch.cat((cur.robot, cand.robot), 1),
             humans=torch.cat((cur.humans, cand.humans), 1),
@@ -310,30 +456,60 @@ class HeroValueNet(nn.Module):
             maps=cand.maps,
             adj=None if cur.adj is None or cand.adj is None else torch.cat((cur.adj, cand.adj), 1),
         )
-        x = self._fused(both, feats)
-        _, h_now = self._recur(x[:, :1], h)
-        v, _ = self._recur(x[:, 1:], h_now[:, 0])
-        return h_now[:, 0], v
+        gi = self._gates_in(self._fused(both, feats))
+        h_now = self._gru(gi[:, :1], h)[:, 0]
+        hh = self._gru(gi[:, 1:], h_now)
+        return h_now, self.head(hh).squeeze(-1)
 
     def _fused(self, c: Candidates, feats: list[torch.Tensor] | None) -> torch.Tensor:
-        """``ReLU(W [F_sa, F_mg] + b)`` ``[B, A, W]`` (Eq. 10 before the GRU)."""
+        """``ReLU(W [F_sa, F_mg] + b)`` ``[B, A, W]`` (Eq. 10 before the GRU).
+
+        ``F_sa`` and ``F_mg`` both end in a linear layer (their MLPs' last), and ``W`` is
+        linear in them: ``W_s (L_s y_s + c_s) + W_m (L_m y_m + c_m) + b`` is computed as
+        ``(W_s L_s) y_s + (W_m L_m) y_m + (W_s c_s + W_m c_m + b)`` from the MLPs' hidden layers
+        ``y_s``, ``y_m``: the same function and parameters, two products per state fewer and no
+        concatenated copy."""
         b, a = c.angle.shape
         mask = c.mask.unsqueeze(1).expand(b, a, c.mask.shape[-1])
-        parts = [self.social(c.robot, c.humans, c.node_pos, mask, c.adj)]
+        w = self.cfg.feature_width
+        wf, bias = self.fuse.weight, self.fuse.bias
+        last = self.social.out[2]
+        y = self.social.mlp_hidden(c.robot, c.humans, c.node_pos, mask, c.adj).view(b * a, -1)
+        bias = torch.addmv(bias, wf[:, :w], last.bias)
+        parts = [(y, wf[:, :w] @ last.weight)]
         if self.map is not None:
             feats = self.encode(c) if feats is None else feats
             assert feats is not None
-            parts.append(self.map.sample(feats, c.offset, c.angle))
-        return torch.relu(self.fuse(torch.cat(parts, dim=-1)))
+            last = self.map.mlp[2]
+            y = self.map.mlp_hidden(feats, c.offset, c.angle).view(b * a, -1)
+            bias = torch.addmv(bias, wf[:, w:], last.bias)
+            parts.append((y, wf[:, w:] @ last.weight))
+        x = torch.addmm(bias, parts[0][0], parts[0][1].t())
+        for y, wt in parts[1:]:
+            x = x.addmm_(y, wt.t())
+        return x.relu_().view(b, a, -1)
 
-    def _recur(self, x: torch.Tensor, h: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """GRU step of fused features ``x [B, A, W]`` from ``h [B, H]``: values and states."""
-        b, a = x.shape[:2]
+    def _gates_in(self, x: torch.Tensor) -> torch.Tensor:
+        """The GRU's input products ``W_i x + b_i`` ``[B, A, 3H]`` (r, z, n) of ``x [B, A, W]``."""
+        return F.linear(x, self.gru.weight_ih, self.gru.bias_ih)
+
+    def _gru(self, gi: torch.Tensor, h: torch.Tensor) -> torch.Tensor:
+        """GRU step (``nn.GRUCell``'s equations and parameters) of every candidate ``[B, A, H]``
+        from its input products ``gi [B, A, 3H]`` and the env's state ``h [B, H]``.
+
+        Every candidate of an env enters from the same ``h``, so its products
+        ``W_h h + b_h`` are computed once per env and broadcast over the candidates (GRUCell
+        would repeat them ``A`` times). PyTorch's convention and evaluation order:
+        ``r = s(i_r + h_r)``, ``z = s(i_z + h_z)``, ``n = tanh(i_n + r h_n)``,
+        ``h' = (h - n) z + n``."""
         if not self.cfg.recurrent:
             h = torch.zeros_like(h)
-        h0 = h.unsqueeze(1).expand(b, a, h.shape[-1]).reshape(b * a, -1)
-        hh = self.gru(x.reshape(b * a, -1), h0).view(b, a, -1)
-        return self.head(hh).squeeze(-1), hh
+        hs = self.hidden_size
+        gh = F.linear(h, self.gru.weight_hh, self.gru.bias_hh).unsqueeze(1)  # [B, 1, 3H]
+        rz = (gi[..., : 2 * hs] + gh[..., : 2 * hs]).sigmoid_()
+        r, z = rz[..., :hs], rz[..., hs:]
+        n = (r * gh[..., 2 * hs :]).add_(gi[..., 2 * hs :]).tanh_()
+        return (h.unsqueeze(1) - n).mul_(z).add_(n)
 
 
 __all__ = [

@@ -1,8 +1,9 @@
 """One gradient step of a graph baseline (RGL, SG-D3QN, IR-RE3) in the shared trainer.
 
 The value or Q network (with the map encoder) is fitted on a replay batch: in imitation to
-the demonstrations' discounted returns (``V(s)`` for RGL; ``Q(s, a)`` of the demonstrated
-action, the nearest of the action set, for the Q methods), in RL to n-step TD targets whose
+the demonstrations' discounted returns (``V(s)`` for RGL; for the Q methods ``Q(s, a)`` of
+the demonstrated action, the nearest of the action set, with DQfD's large-margin loss
+:func:`margin_loss` over the other actions), in RL to n-step TD targets whose
 bootstrap is the method's own (:func:`heronav.policies.rgl.bootstrap`: the target network's
 value; :func:`heronav.policies.sg_d3qn.bootstrap`: double DQN), IR-RE3 adding its intrinsic
 reward to the target (:func:`heronav.policies.ir_re3.intrinsic_reward`). The state predictor is
@@ -45,13 +46,28 @@ def graph_update(tr: Any, phase: str, idx: np.ndarray) -> float:
                     model.encoder, nb, k=cfg.intrinsic_k, beta=cfg.intrinsic_beta
                 )
     loss = F.mse_loss(pred, y.to(pred.dtype))
+    total = loss
+    if phase == "il" and cfg.q_learning:
+        total = loss + margin_loss(out, torch.from_numpy(buf.action[idx]), cfg.il_margin)
     tr.opt.zero_grad(set_to_none=True)
-    loss.backward()
+    total.backward()
     if tr.cfg.rl.grad_clip > 0:
         torch.nn.utils.clip_grad_norm_(model.value_params(), tr.cfg.rl.grad_clip, foreach=True)
     tr.opt.step()
     predictor_step(tr, idx)
     return float(loss.detach())
+
+
+def margin_loss(q: torch.Tensor, demo: torch.Tensor, margin: float) -> torch.Tensor:
+    """DQfD's large-margin loss (Hester et al. 2018, Eq. 2) on the demonstrated actions:
+    ``mean(max_a [Q(s, a) + l(a_E, a)] - Q(s, a_E))``, ``l = margin`` for ``a != a_E`` and 0 for
+    ``a_E``. Fitting ``Q(s, a_E)`` alone to the returns leaves the other actions' values at
+    their initialisation, and the greedy policy after the warm start would follow them
+    (docs/decisions.md "Baseline training")."""
+    bonus = torch.full_like(q, margin)
+    bonus.scatter_(1, demo[:, None], 0.0)
+    q_demo = q.gather(1, demo[:, None])[:, 0]
+    return ((q + bonus).amax(dim=1) - q_demo).mean()
 
 
 def predictor_loss(model: Any, buf: Any, idx: np.ndarray) -> torch.Tensor | None:
