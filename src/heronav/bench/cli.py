@@ -77,7 +77,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--checkpoint", default=None,
                    help="a learned policy's checkpoint (default: the shipped model)")  # fmt: skip
     p.add_argument("--variant", choices=["l", "g"], default="l",
-                   help="a learned policy without --checkpoint: the shipped -l or -g model")  # fmt: skip
+                   help="learned, no --checkpoint: the shipped -l or -g model")  # fmt: skip
     p.add_argument("--scenario", choices=["crowd", "crowd+env", "dataset"], default=None,
                    help="open space (crowd, the default), layouts (crowd+env) or the ETH/UCY "
                         "recordings replayed (dataset)")  # fmt: skip

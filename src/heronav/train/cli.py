@@ -1,4 +1,4 @@
-"""``heronav train``: imitation + RL training of HERO or a graph baseline (registered by ``heronav.cli``).
+"""``heronav train``: imitation + RL training of HERO or a graph baseline (``heronav.cli``).
 
 Torch and the trainer are imported inside the handler so that building the parser stays light.
 """
