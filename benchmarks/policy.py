@@ -4,7 +4,9 @@ Prints:
 
 * the decision time of the one-step lookahead (126 actions, 10 visible pedestrians, the
   64 x 64 local map's window, one env, one core), split into its parts, for the exact-warp
-  and the learned next map, median and fastest repetition; the target is at most 5 ms;
+  and the learned next map, median and fastest repetition; the target is at most 5 ms; and
+  beside it the decision of each graph baseline (RGL, SG-D3QN, IR-RE3; -l and -g) on the
+  same state;
 * batched decisions of the shipped HERO-l over 16 envs (10 pedestrians) in ``crowd`` and
   ``crowd+env``: observation and prediction, the transition of every action with the
   candidates' inputs, the whole lookahead, and the evaluation loop with its env steps and
@@ -41,11 +43,9 @@ from heronav.train.config import ILConfig, PolicyTrainConfig, RLConfig
 from heronav.train.trainer import Trainer
 
 
-def _ten_visible(next_map: str, reps: int) -> dict[str, float]:
-    cfg = EnvConfig(
-        action="discrete",
-        scenario={"layouts": ["procthor/house_100"], "n_humans": 20, "max_humans": 20},
-    )
+def _ten_visible_state(cfg: EnvConfig):
+    """One env of ``procthor/house_100`` with exactly 10 pedestrians visible, on a ring of 1.5 m
+    around the robot."""
     sim = Simulator(cfg, 1)
     st = sim.new_state()
     rng = np.random.default_rng(0)
@@ -59,6 +59,18 @@ def _ten_visible(next_map: str, reps: int) -> dict[str, float]:
     ring = st.robot_pos[0] + np.stack([np.cos(ang), np.sin(ang)], 1) * 1.5
     st.ped_pos[0, order[:10]] = ring
     st.ped_hist[0, order[:10]] = ring[:, None]
+    return sim, st
+
+
+_TEN_CFG = EnvConfig(
+    action="discrete",
+    scenario={"layouts": ["procthor/house_100"], "n_humans": 20, "max_humans": 20},
+)
+
+
+def _ten_visible(next_map: str, reps: int) -> dict[str, float]:
+    cfg = _TEN_CFG
+    sim, st = _ten_visible_state(cfg)
     torch.manual_seed(0)
     pol = HeroPolicy(HeroModel(HeroConfig(next_map=next_map), cfg), cfg)
     o = pol.observe(sim, st)
@@ -78,6 +90,26 @@ def _ten_visible(next_map: str, reps: int) -> dict[str, float]:
     out = {k: float(np.median(v)) * 1e3 for k, v in parts.items()}
     out["total (min)"] = float(np.min(parts["total"])) * 1e3
     return out
+
+
+def _graph_decision(method: str, map_source: str, reps: int) -> dict[str, float]:
+    """A graph baseline's decision on the same state as :func:`_ten_visible` (untrained weights:
+    the cost does not depend on them), median and fastest repetition, ms."""
+    from heronav.policies.graph_policy import GraphConfig, GraphModel, GraphPolicy
+
+    cfg = _TEN_CFG.replace(observation={"cumulative_map": map_source == "cumulative"})
+    sim, st = _ten_visible_state(cfg)
+    torch.manual_seed(0)
+    pol = GraphPolicy(GraphModel(GraphConfig(method=method, map_source=map_source), cfg, 126), cfg)
+    assert int(pol.observe(sim, st).mask.sum()) == 10
+    for _ in range(10):  # warm-up
+        pol.act(sim, st)
+    times = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        pol.act(sim, st)
+        times.append(time.perf_counter() - t0)
+    return {"total": float(np.median(times)) * 1e3, "total (min)": float(np.min(times)) * 1e3}
 
 
 def _shipped(kind: str) -> tuple[HeroPolicy, EnvConfig]:
@@ -170,6 +202,11 @@ def main() -> None:
         t = _ten_visible(nm, args.reps)
         parts = ", ".join(f"{k} {v:.2f}" for k, v in t.items())
         print(f"  next map {nm:8s}: {parts}   (target total <= 5 ms)")
+    for method in ("rgl", "sg-d3qn", "ir-re3"):
+        for ms in ("local", "cumulative"):
+            t = _graph_decision(method, ms, args.reps)
+            parts = ", ".join(f"{k} {v:.2f}" for k, v in t.items())
+            print(f"  {method:7s} {ms:10s}: {parts}   (observation, search and choice)")
     print(
         "batched decisions (16 envs, shipped HERO-l, 10 pedestrians, 1 thread), ms per env step"
         " (q_values: the whole decision after observe; eval loop: resets and env steps included):"
