@@ -15,15 +15,13 @@ episodes (DESIGN.md "Performance design": identical results on every runner).
 
 from __future__ import annotations
 
-import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from heronav.common.parallel import BACKENDS, run_tasks
 from heronav.sim import EnvConfig
 
-BACKENDS: tuple[str, ...] = ("serial", "process", "ray")
-"""The runners."""
 CHUNK_EPISODES: int = 100
 """Episodes per chunk (a unit of work of every runner)."""
 METHOD_KINDS: tuple[str, ...] = (
@@ -145,12 +143,6 @@ def chunks(
     ]
 
 
-def _worker_init() -> None:
-    import torch
-
-    torch.set_num_threads(1)
-
-
 def run_episodes(
     method: MethodSpec,
     cfg: EnvConfig,
@@ -180,7 +172,7 @@ def run_episodes(
             are not run.
         store: called with each chunk computed here and its rows, as soon as it finishes.
     """
-    if backend not in BACKENDS:
+    if backend not in BACKENDS:  # before any chunk is read from the cache
         raise ValueError(f"backend: {backend!r} is not one of {list(BACKENDS)}")
     if workers < 1:
         raise ValueError(f"workers: need at least 1, got {workers}")
@@ -204,60 +196,12 @@ def run_episodes(
             store(todo[i], rows)
         finished(i, rows)
 
-    run = [todo[i] for i in left]
-    if not run:
-        pass  # every chunk came from the cache
-    elif backend == "serial" or (backend == "process" and workers == 1):
-        for j, c in enumerate(run):
-            computed(j, run_chunk(c))
-    elif backend == "process":
-        _run_processes(run, workers, computed)
-    else:
-        _run_ray(run, workers, ray_address, computed)
+    run_tasks(
+        run_chunk,
+        [todo[i] for i in left],
+        computed,
+        backend=backend,
+        workers=workers,
+        ray_address=ray_address,
+    )
     return [r for rows in done for r in (rows or [])]
-
-
-def _run_processes(
-    todo: Sequence[Chunk], workers: int, finished: Callable[[int, list], None]
-) -> None:
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    # the workers inherit one numba thread; spawn, not fork: torch and numba hold threads
-    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(
-        max_workers=min(workers, len(todo)), mp_context=ctx, initializer=_worker_init
-    ) as pool:
-        futures = {pool.submit(run_chunk, c): i for i, c in enumerate(todo)}
-        for f in as_completed(futures):
-            finished(futures[f], f.result())
-
-
-def _run_ray(
-    todo: Sequence[Chunk],
-    workers: int,
-    address: str | None,
-    finished: Callable[[int, list], None],
-) -> None:
-    try:
-        import ray
-    except ImportError as e:
-        raise RuntimeError(
-            "backend 'ray' needs Ray: pip install 'heronav[ray]' (or pip install ray)"
-        ) from e
-    if not ray.is_initialized():
-        kw: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
-        if address:
-            kw["address"] = address
-        else:
-            kw["num_cpus"] = workers
-        env = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-        ray.init(runtime_env={"env_vars": env}, **kw)
-    task = ray.remote(num_cpus=1)(run_chunk)
-    refs = {task.remote(c): i for i, c in enumerate(todo)}
-    pending = list(refs)
-    while pending:
-        ready, pending = ray.wait(pending, num_returns=1)
-        for ref in ready:
-            finished(refs[ref], ray.get(ref))

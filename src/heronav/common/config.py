@@ -15,6 +15,7 @@ import errno
 import math
 import types
 import typing
+from collections.abc import Mapping
 from dataclasses import field
 from pathlib import Path
 from typing import Any, Literal, get_args, get_origin
@@ -64,13 +65,19 @@ def _check_value(owner: str, name: str, tp: Any, value: Any) -> Any:
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(f"{key}: expected an integer, got {value!r}")
+        if not -(2**63) <= value < 2**63:  # the arrays and generators it reaches are 64-bit
+            raise ConfigError(f"{key}: expected a 64-bit integer, got {_short(value)}")
         return value
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ConfigError(f"{key}: expected a number, got {value!r}")
-        if not math.isfinite(float(value)):
-            raise ConfigError(f"{key}: expected a finite number, got {value!r}")
-        return float(value)
+        try:
+            number = float(value)
+        except OverflowError:  # an integer beyond the float range
+            number = math.inf
+        if not math.isfinite(number):
+            raise ConfigError(f"{key}: expected a finite number, got {_short(value)}")
+        return number
     if tp is str:
         if not isinstance(value, str):
             raise ConfigError(f"{key}: expected a string, got {value!r}")
@@ -119,9 +126,13 @@ class ConfigBase:
     @classmethod
     def from_dict(cls, data: dict[str, Any] | None) -> Any:
         """Build from a (partial) dict; unknown keys raise :class:`ConfigError`."""
+        if data is not None and not isinstance(data, Mapping):
+            raise ConfigError(
+                f"{cls.__name__}: expected a mapping of its fields, got {type(data).__name__}"
+            )
         data = dict(data or {})
         names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
-        unknown = sorted(set(data) - set(names))
+        unknown = sorted(set(data) - set(names), key=repr)  # YAML keys may be of mixed types
         if unknown:
             raise ConfigError(f"{cls.__name__}: unknown key(s) {unknown}; allowed keys: {names}")
         return cls(**data)
@@ -160,7 +171,13 @@ class ConfigBase:
         if p is not None and (p.exists() or p.suffix in (".yaml", ".yml")):
             if not p.exists():
                 raise FileNotFoundError(errno.ENOENT, "no such file (expected a YAML config)", src)
-            text, where = p.read_text(), f"{p}: "
+            try:
+                text = p.read_text(encoding="utf-8")
+            except UnicodeDecodeError as err:
+                raise ConfigError(
+                    f"{p}: not UTF-8 text (byte {err.start}); expected a YAML config"
+                ) from err
+            where = f"{p}: "
         else:
             text, where = src, ""
         try:
@@ -178,6 +195,12 @@ class ConfigBase:
             if not where:
                 raise
             raise ConfigError(f"{where}{err}") from err
+
+
+def _short(value: Any) -> str:
+    """``repr`` of a value for a message, cut to 60 characters (a YAML integer can be huge)."""
+    text = repr(value)
+    return text if len(text) <= 60 else f"{text[:40]}... ({len(text)} characters)"
 
 
 def _plain(v: Any) -> Any:

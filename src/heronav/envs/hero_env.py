@@ -34,19 +34,67 @@ def action_space(cfg: EnvConfig) -> spaces.Space:
 
 
 class ActionMap:
-    """Actions -> the transition's action parameters (:mod:`heronav.sim.actions`)."""
+    """Actions -> the transition's action parameters (:mod:`heronav.sim.actions`).
 
-    def __init__(self, cfg: EnvConfig) -> None:
+    Args:
+        cfg: the env's config.
+        n_env: how many actions each call takes (one per sub-env).
+
+    A call checks the actions and raises ``ValueError`` naming them: a discrete action is an
+    integer in ``[0, 126)`` (``n_env`` of them, in any shape); continuous actions are finite
+    numbers, ``n_env`` rows of 2. A continuous component outside ``[-1, 1]`` is clipped to it
+    (and a holonomic velocity's norm to ``v_pref``), as :func:`heronav.sim.continuous_to_params`
+    documents.
+    """
+
+    def __init__(self, cfg: EnvConfig, n_env: int = 1) -> None:
         self.cfg = cfg
+        self.n_env = n_env
         r = cfg.robot
         self.table = action_table(r.v_pref, r.kinematics, r.rotation_max_rad)
 
     def __call__(self, actions: np.ndarray) -> np.ndarray:
         r = self.cfg.robot
+        what = "action" if self.n_env == 1 else "actions"
+        try:
+            a = np.asarray(actions)
+        except ValueError as err:  # a ragged sequence
+            raise ValueError(f"{what}: not an array ({err})") from None
         if self.cfg.action == "discrete":
-            return self.table[np.asarray(actions, dtype=np.int64).reshape(-1)]
-        a = np.asarray(actions, dtype=np.float64).reshape(-1, 2)
+            k = len(self.table)
+            if a.dtype == np.bool_ or not np.issubdtype(a.dtype, np.integer):
+                raise ValueError(
+                    f"{what}: expected integers in [0, {k}) (Discrete({k})), got "
+                    f"{_shown(actions)} of dtype {a.dtype}"
+                )
+            if a.size != self.n_env:
+                raise ValueError(
+                    f"{what}: expected {self.n_env} integer(s) in [0, {k}), got shape {a.shape}"
+                )
+            idx = a.reshape(-1)
+            if np.any((idx < 0) | (idx >= k)):
+                raise ValueError(f"{what}: {_shown(actions)} outside [0, {k}) (Discrete({k}))")
+            return self.table[idx]
+        if a.dtype == np.bool_ or not (
+            np.issubdtype(a.dtype, np.integer) or np.issubdtype(a.dtype, np.floating)
+        ):
+            raise ValueError(
+                f"{what}: expected real numbers (Box(-1, 1, (2,))), got {_shown(actions)} "
+                f"of dtype {a.dtype}"
+            )
+        if a.ndim == 0 or a.shape[-1] != 2 or a.size != 2 * self.n_env:
+            want = "(2,)" if self.n_env == 1 else f"({self.n_env}, 2)"
+            raise ValueError(f"{what}: expected shape {want}, got {a.shape}")
+        a = a.astype(np.float64).reshape(-1, 2)
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{what}: expected finite numbers, got {_shown(actions)}")
         return continuous_to_params(a, r.v_pref, r.kinematics, r.rotation_max_rad)
+
+
+def _shown(value: Any) -> str:
+    """A short ``repr`` of an action for an error message."""
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def check_options(options: dict[str, Any] | None) -> dict[str, Any]:

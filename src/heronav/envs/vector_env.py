@@ -52,7 +52,7 @@ class HeroNavVectorEnv(VectorEnv):
         self.single_action_space = action_space(self.config)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self._actions = ActionMap(self.config)
+        self._actions = ActionMap(self.config, self.num_envs)
         self._kin = Kinematics(self.num_envs)
         self.state = self.sim.new_state()
         self._rngs: list[np.random.Generator] = []

@@ -7,6 +7,8 @@ floor objects (bottom below 0.1 m) are rasterised as their rotated bounding-box 
 
 from __future__ import annotations
 
+import math
+from collections.abc import Hashable
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +23,9 @@ WALL_THICKNESS_M: float = 0.10
 """Drawn wall thickness (ProcTHOR walls have none)."""
 MARGIN_M: float = 0.3
 """Exterior margin around the house in the grid."""
+MAX_EXTENT_M: float = 200.0
+"""Largest side of a house's floor plan (ProcTHOR's are under 30 m); a file past it is refused
+rather than rasterised into a grid of gigabytes."""
 FLOOR_OBJECT_MAX_BOTTOM_M: float = 0.1
 """Objects whose bottom is higher than this are not floor obstacles (paintings, wall TVs)."""
 STANDING_TV_MAX_BOTTOM_M: float = 1.2
@@ -44,14 +49,39 @@ HOUSE_FILES: dict[str, tuple[str, int | None]] = {
 """Registry name -> (file under ``data/procthor_houses/houses``, index in a JSON list or None)."""
 
 
-def _xz(p: dict[str, Any]) -> tuple[float, float]:
-    return float(p["x"]), float(p["z"])
+def _xz(p: dict[str, Any], where: str = "point") -> tuple[float, float]:
+    return _number(p, "x", where), _number(p, "z", where)
 
 
 def _field(obj: dict[str, Any], key: str, where: str) -> Any:
     if not isinstance(obj, dict) or key not in obj:
         raise ValueError(f"{where}: missing field {key!r}")
     return obj[key]
+
+
+def _list(obj: dict[str, Any], key: str, where: str) -> list[Any]:
+    value = _field(obj, key, where)
+    if not isinstance(value, list):
+        raise ValueError(f"{where}: field {key!r} must be a list, got {type(value).__name__}")
+    return value
+
+
+def _number(obj: dict[str, Any], key: str, where: str) -> float:
+    value = _field(obj, key, where)
+    try:
+        number = float(value) if not isinstance(value, bool | str) else math.nan
+    except (TypeError, OverflowError):
+        number = math.nan
+    if not math.isfinite(number):
+        raise ValueError(f"{where}.{key}: expected a finite number, got {value!r:.60}")
+    return number
+
+
+def _points(poly: Any, where: str) -> list[tuple[float, float]]:
+    """``(x, z)`` of a list of ``{x, y, z}`` points (ValueError naming ``where``)."""
+    if not isinstance(poly, list):
+        raise ValueError(f"{where}: expected a list of {{x, y, z}} points, got {poly!r:.60}")
+    return [_xz(p, f"{where}[{i}]") for i, p in enumerate(poly)]
 
 
 def house_to_layout(house: dict[str, Any], *, name: str, where: str) -> Layout:
@@ -69,21 +99,27 @@ def house_to_layout(house: dict[str, Any], *, name: str, where: str) -> Layout:
         ValueError: on a missing field or unknown asset, naming the file and the field.
     """
     res = RESOLUTION_M
-    rooms = _field(house, "rooms", where)
+    rooms = _list(house, "rooms", where)
     if not rooms:
         raise ValueError(f"{where}: field 'rooms' is empty; expected at least one room")
     floor_polys = []
     for i, room in enumerate(rooms):
         poly = _field(room, "floorPolygon", f"{where}: rooms[{i}]")
-        try:
-            floor_polys.append(np.array([_xz(p) for p in poly], dtype=np.float64))
-        except (KeyError, TypeError, ValueError) as err:
+        pw = f"{where}: rooms[{i}].floorPolygon"
+        floor_polys.append(np.array(_points(poly, pw), dtype=np.float64).reshape(-1, 2))
+        if len(floor_polys[-1]) < 3:
             raise ValueError(
-                f"{where}: rooms[{i}].floorPolygon: expected a list of {{x, y, z}} points"
-            ) from err
+                f"{where}: rooms[{i}].floorPolygon: expected at least 3 points, "
+                f"got {len(floor_polys[-1])}"
+            )
     pts = np.concatenate(floor_polys)
     lo = pts.min(axis=0) - MARGIN_M
     hi = pts.max(axis=0) + MARGIN_M
+    if np.any(hi - lo > MAX_EXTENT_M + 2 * MARGIN_M):
+        raise ValueError(
+            f"{where}: the rooms span {np.round(hi - lo - 2 * MARGIN_M, 1).tolist()} m; "
+            f"expected at most {MAX_EXTENT_M} m a side"
+        )
     origin = np.floor(lo / res) * res
     w, h = (int(v) for v in np.ceil((hi - origin) / res))
     shape = (h, w)
@@ -96,21 +132,25 @@ def house_to_layout(house: dict[str, Any], *, name: str, where: str) -> Layout:
         sem[rr, cc] = FLOOR
         room_idx[rr, cc] = i
         room_types.append(str(room.get("roomType", "Room")))
-        room_ids[room.get("id")] = i
+        if isinstance(room.get("id"), Hashable):
+            room_ids[room.get("id")] = i
 
     footprints = asset_footprints()
     objects = []
-    for k, obj in enumerate(_field(house, "objects", where)):
+    for k, obj in enumerate(_list(house, "objects", where)):
         ow = f"{where}: objects[{k}]"
         asset_id = _field(obj, "assetId", ow)
-        if asset_id not in footprints:
+        if not isinstance(asset_id, str) or asset_id not in footprints:
             raise ValueError(
                 f"{ow}.assetId: unknown asset {asset_id!r} (not in asset-database.json)"
             )
         otype, sx, sy, sz = footprints[asset_id]
         pos = _field(obj, "position", ow)
-        yaw = float(_field(obj, "rotation", ow).get("y", 0.0))
-        bottom = float(pos["y"]) - sy / 2.0
+        rotation = _field(obj, "rotation", ow)
+        if not isinstance(rotation, dict):
+            raise ValueError(f"{ow}.rotation: expected an {{x, y, z}} object, got {rotation!r:.60}")
+        yaw = _number(rotation, "y", f"{ow}.rotation") if "y" in rotation else 0.0
+        bottom = _number(pos, "y", f"{ow}.position") - sy / 2.0
         if otype == "Television":
             if bottom >= STANDING_TV_MAX_BOTTOM_M:
                 continue
@@ -121,7 +161,7 @@ def house_to_layout(house: dict[str, Any], *, name: str, where: str) -> Layout:
         a = -np.deg2rad(yaw)
         rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
         half = np.array([[-sx, -sz], [sx, -sz], [sx, sz], [-sx, sz]]) / 2.0
-        poly = np.asarray(_xz(pos)) + half @ rot.T
+        poly = np.asarray(_xz(pos, f"{ow}.position")) + half @ rot.T
         objects.append((otype == "Television", -sx * sz, cat, poly))
     # Large objects first so the small ones on or beside them stay visible; standing TVs last.
     for _, _, cat, poly in sorted(objects, key=lambda o: (o[0], o[1])):
@@ -129,13 +169,19 @@ def house_to_layout(house: dict[str, Any], *, name: str, where: str) -> Layout:
         sem[rr, cc] = cat
 
     walls = {}
-    for k, wall in enumerate(_field(house, "walls", where)):
+    for k, wall in enumerate(_list(house, "walls", where)):
         ww = f"{where}: walls[{k}]"
         poly = _field(wall, "polygon", ww)
-        base = [_xz(p) for p in poly if abs(float(p["y"])) < 1e-6]
+        xz = _points(poly, f"{ww}.polygon")
+        base = [
+            q for i, q in enumerate(xz) if abs(_number(poly[i], "y", f"{ww}.polygon[{i}]")) < 1e-6
+        ]
         if len(base) != 2:
             raise ValueError(f"{ww}.polygon: expected two floor vertices (y = 0)")
-        walls[_field(wall, "id", ww)] = np.array(base)
+        wall_id = _field(wall, "id", ww)
+        if not isinstance(wall_id, str):
+            raise ValueError(f"{ww}.id: expected a string, got {wall_id!r:.60}")
+        walls[wall_id] = np.array(base)
         if wall.get("empty", False):
             continue
         rr, cc = rasterise_polygon(
@@ -146,27 +192,41 @@ def house_to_layout(house: dict[str, Any], *, name: str, where: str) -> Layout:
         )
         sem[rr, cc] = WALL
 
-    for k, door in enumerate(house.get("doors", [])):
+    doors = house.get("doors", [])
+    if not isinstance(doors, list):
+        raise ValueError(f"{where}: field 'doors' must be a list, got {type(doors).__name__}")
+    for k, door in enumerate(doors):
         dw = f"{where}: doors[{k}]"
+        if not isinstance(door, dict):
+            raise ValueError(f"{dw}: expected an object, got {door!r:.60}")
         r0, r1 = door.get("room0"), door.get("room1")
         if (
-            r0 not in room_ids
+            not isinstance(r0, Hashable)
+            or not isinstance(r1, Hashable)
+            or r0 not in room_ids
             or r1 not in room_ids
             or r0 == r1
             or "exterior" in str(door.get("wall1"))
         ):
             continue  # a door to the outside leads nowhere an agent may go
         wall_id = _field(door, "wall0", dw)
-        if wall_id not in walls:
+        if not isinstance(wall_id, str) or wall_id not in walls:
             raise ValueError(f"{dw}.wall0: unknown wall id {wall_id!r}")
         hole = _field(door, "holePolygon", dw)
+        if not isinstance(hole, list) or len(hole) < 2:
+            raise ValueError(f"{dw}.holePolygon: expected a list of two {{x, y, z}} points")
         a, b = walls[wall_id]
         # holePolygon x runs along the wall from the start point encoded in the wall id.
-        start = np.array([float(v) for v in wall_id.split("|")[2:4]])
+        try:
+            start = np.array([float(v) for v in wall_id.split("|")[2:4]])
+        except ValueError as err:
+            raise ValueError(f"{dw}.wall0: {wall_id!r} is not 'wall|room|x0|z0|x1|z1'") from err
+        if start.shape != (2,):
+            raise ValueError(f"{dw}.wall0: {wall_id!r} is not 'wall|room|x0|z0|x1|z1'")
         end = b if np.allclose(a, start, atol=0.02) else a
         u = (end - start) / np.linalg.norm(end - start)
-        p0 = start + u * float(hole[0]["x"])
-        p1 = start + u * float(hole[1]["x"])
+        p0 = start + u * _number(hole[0], "x", f"{dw}.holePolygon[0]")
+        p1 = start + u * _number(hole[1], "x", f"{dw}.holePolygon[1]")
         band = segment_band(p0, p1, WALL_THICKNESS_M + 4 * res)
         rr, cc = rasterise_polygon(band, shape, origin, res)
         on_wall = sem[rr, cc] == WALL
@@ -188,11 +248,16 @@ def load_procthor_file(
 ) -> Layout:
     """Load a ProcTHOR house JSON file (a house, or a list of houses with ``index``)."""
     path = Path(path)
-    data = read_json(path)
+    try:
+        data = read_json(path)
+    except UnicodeDecodeError as err:
+        raise ValueError(f"{path}: not UTF-8 text (byte {err.start}); expected JSON") from err
     where = str(path)
     if isinstance(data, list):
         if index is None:
             raise ValueError(f"{path}: the file holds a list of houses; pass index")
+        if isinstance(index, bool) or not isinstance(index, int | np.integer):
+            raise ValueError(f"{path}: index must be an integer, got {index!r}")
         if not 0 <= index < len(data):
             raise ValueError(f"{path}: index {index} out of range [0, {len(data)})")
         data = data[index]

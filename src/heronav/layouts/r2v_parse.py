@@ -64,40 +64,45 @@ def parse_r2v(path: str | Path) -> list[Primitive]:
     """
     path = Path(path)
     prims: list[Primitive] = []
-    with path.open(encoding="utf-8") as fh:
-        for lineno, raw in enumerate(fh, start=1):
-            text = raw.rstrip("\r\n").rstrip("\t ")
-            if not text.strip():
-                continue
-            fields = text.split("\t")
-            if len(fields) not in (6, 7):
-                raise ValueError(
-                    f"{path}: line {lineno}: expected 7 tab-separated fields "
-                    f"'x_min y_min x_max y_max category aux1 aux2', got {len(fields)}: {text!r}"
-                )
-            try:
-                x0, y0, x1, y1 = (float(v) for v in fields[:4])
-            except ValueError as err:
-                raise ValueError(
-                    f"{path}: line {lineno}: expected numeric pixel coordinates in fields 1-4, "
-                    f"got {fields[:4]!r}"
-                ) from err
-            if not np.isfinite([x0, y0, x1, y1]).all():
-                raise ValueError(f"{path}: line {lineno}: coordinates must be finite")
-            cat = fields[4]
-            if cat not in KNOWN:
-                raise ValueError(
-                    f"{path}: line {lineno}: unknown category {cat!r}; "
-                    f"expected one of {list(KNOWN)}"
-                )
-            try:
-                aux = [int(float(v)) for v in fields[5:]]
-            except ValueError as err:
-                raise ValueError(
-                    f"{path}: line {lineno}: expected integer aux fields, got {fields[5:]!r}"
-                ) from err
-            aux += [1] * (2 - len(aux))
-            prims.append(Primitive(x0, y0, x1, y1, cat, aux[0], aux[1], lineno))
+    try:
+        lines = path.read_text(encoding="utf-8").split("\n")
+    except UnicodeDecodeError as err:
+        raise ValueError(
+            f"{path}: not UTF-8 text (byte {err.start}); expected an R2V annotation file"
+        ) from err
+    for lineno, raw in enumerate(lines, start=1):
+        text = raw.rstrip("\r\n").rstrip("\t ")
+        if not text.strip():
+            continue
+        fields = text.split("\t")
+        if len(fields) not in (6, 7):
+            raise ValueError(
+                f"{path}: line {lineno}: expected 7 tab-separated fields "
+                f"'x_min y_min x_max y_max category aux1 aux2', got {len(fields)}: {text!r}"
+            )
+        try:
+            x0, y0, x1, y1 = (float(v) for v in fields[:4])
+        except ValueError as err:
+            raise ValueError(
+                f"{path}: line {lineno}: expected numeric pixel coordinates in fields 1-4, "
+                f"got {fields[:4]!r}"
+            ) from err
+        if not np.isfinite([x0, y0, x1, y1]).all():
+            raise ValueError(f"{path}: line {lineno}: coordinates must be finite")
+        cat = fields[4]
+        if cat not in KNOWN:
+            raise ValueError(
+                f"{path}: line {lineno}: unknown category {cat!r}; "
+                f"expected one of {list(KNOWN)}"
+            )
+        try:
+            aux = [int(float(v)) for v in fields[5:]]
+        except (ValueError, OverflowError) as err:  # OverflowError: an infinite aux
+            raise ValueError(
+                f"{path}: line {lineno}: expected integer aux fields, got {fields[5:]!r}"
+            ) from err
+        aux += [1] * (2 - len(aux))
+        prims.append(Primitive(x0, y0, x1, y1, cat, aux[0], aux[1], lineno))
     if not any(p.category == "wall" for p in prims):
         raise ValueError(f"{path}: no 'wall' line; an R2V plan needs walls")
     return prims

@@ -134,16 +134,18 @@ class SocialChannel(nn.Module):
         # map (no activation between them): W1 (A2 x + c2) + b1 = (W1 A2) x + (W1 c2 + b1).
         # Exactly the same function, one matrix product per node fewer.
         lin1 = self.gcn[0]
-        z = [
+        z_r, z_h = (
             F.linear(
                 emb[0](x).relu_(),
                 lin1.weight @ emb[2].weight,
                 lin1.weight @ emb[2].bias + lin1.bias,
             )
-            for emb, x in ((self.embed_robot, robot.unsqueeze(-2)), (self.embed_human, humans))
-        ]
-        # In-place ReLUs: the products' outputs are not needed for their gradients.
-        h = torch.matmul(a, torch.cat(z, dim=-2)).relu_()
+            for emb, x in ((self.embed_robot, robot), (self.embed_human, humans))
+        )
+        # A [z_r; z_h] as A[:, 1:] z_h + A[:, 0] z_r: the robot's column added to the product
+        # in place instead of a concatenated copy of every node. In-place ReLUs: the products'
+        # outputs are not needed for their gradients.
+        h = torch.matmul(a[..., 1:], z_h).addcmul_(a[..., :1], z_r.unsqueeze(-2)).relu_()
         h = torch.matmul(a, self.gcn[1](h)).relu_()
         pooled = h[..., 1:, :].amax(dim=-2)
         # out[0] of [h_robot, pooled] as two products by the halves of its weight: no
@@ -389,6 +391,31 @@ class Candidates:
     adj: torch.Tensor | None = None
 
 
+CHUNK_STATES: int = 1024
+"""The value network's channels run over groups of envs of about this many candidate states
+(:meth:`HeroValueNet.lookahead`; a speed setting, the values do not depend on it)."""
+
+
+def _slots(c: Candidates, envs: torch.Tensor | None, k: int) -> Candidates:
+    """The social-channel inputs of the envs ``envs`` (all: None) with only the first ``k``
+    pedestrian slots (the map inputs are read from the map features instead)."""
+
+    def take(t: torch.Tensor) -> torch.Tensor:
+        return t if envs is None else t.index_select(0, envs)
+
+    return Candidates(
+        robot=take(c.robot),
+        humans=take(c.humans)[:, :, :k],
+        node_pos=take(c.node_pos)[:, :, : k + 1],
+        mask=take(c.mask)[:, :k],
+        offset=take(c.offset),
+        angle=take(c.angle),
+        goal_rel=take(c.goal_rel),
+        maps=None,
+        adj=None if c.adj is None else take(c.adj)[:, :, : k + 1, : k + 1],
+    )
+
+
 class HeroValueNet(nn.Module):
     """``V(S') `` for candidate states (Eq. 10), with the recurrent state of the episode.
 
@@ -464,6 +491,33 @@ class HeroValueNet(nn.Module):
     def _fused(self, c: Candidates, feats: list[torch.Tensor] | None) -> torch.Tensor:
         """``ReLU(W [F_sa, F_mg] + b)`` ``[B, A, W]`` (Eq. 10 before the GRU).
 
+        Computed over groups of envs of about :data:`CHUNK_STATES` states each, every group
+        with only the pedestrian slots that one of its envs uses (envs sorted by how many they
+        use). A hidden pedestrian changes no value (:meth:`SocialChannel.mlp_hidden`), so the
+        slots after an env's last visible one can be dropped; the groups keep every
+        temporary small enough to stay in the CPU's caches and to be reused by the next
+        group instead of being returned to the OS and faulted in again on every call."""
+        if self.map is not None:
+            feats = self.encode(c) if feats is None else feats
+        b, a = c.angle.shape
+        n = c.mask.shape[-1]
+        slot = torch.arange(1, n + 1, device=c.mask.device)
+        used = torch.where(c.mask, slot, 0).amax(-1).clamp_min(1) if n > 0 else slot[:0]
+        groups = max(1, min(b, round(b * a / CHUNK_STATES)))
+        if groups == 1 or n == 0:
+            k = int(used.max()) if n > 0 else 0
+            return self._fused_part(_slots(c, None, k) if k < n else c, feats)
+        order = torch.argsort(used, stable=True)
+        parts = []
+        for idx in order.tensor_split(groups):
+            k = int(used[idx].max())
+            sub = None if feats is None else [f.index_select(0, idx) for f in feats]
+            parts.append(self._fused_part(_slots(c, idx, k), sub))
+        return torch.cat(parts).index_select(0, torch.argsort(order))
+
+    def _fused_part(self, c: Candidates, feats: list[torch.Tensor] | None) -> torch.Tensor:
+        """:meth:`_fused` of one group of envs (``feats``: their map features, or None).
+
         ``F_sa`` and ``F_mg`` both end in a linear layer (their MLPs' last), and ``W`` is
         linear in them: ``W_s (L_s y_s + c_s) + W_m (L_m y_m + c_m) + b`` is computed as
         ``(W_s L_s) y_s + (W_m L_m) y_m + (W_s c_s + W_m c_m + b)`` from the MLPs' hidden layers
@@ -478,7 +532,6 @@ class HeroValueNet(nn.Module):
         bias = torch.addmv(bias, wf[:, :w], last.bias)
         parts = [(y, wf[:, :w] @ last.weight)]
         if self.map is not None:
-            feats = self.encode(c) if feats is None else feats
             assert feats is not None
             last = self.map.mlp[2]
             y = self.map.mlp_hidden(feats, c.offset, c.angle).view(b * a, -1)
@@ -513,6 +566,7 @@ class HeroValueNet(nn.Module):
 
 
 __all__ = [
+    "CHUNK_STATES",
     "MIN_EDGE_DISTANCE_M",
     "ROBOT_FEATURES",
     "Candidates",

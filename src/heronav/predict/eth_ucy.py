@@ -80,9 +80,12 @@ def read_annotations(path: str | Path) -> np.ndarray:
     """
     path = Path(path)
     raw = path.read_bytes()
-    if path.suffix == ".gz":
-        raw = gzip.decompress(raw)
-    text = raw.decode("utf-8")
+    try:
+        if path.suffix == ".gz":
+            raw = gzip.decompress(raw)
+        text = raw.decode("utf-8")
+    except (OSError, EOFError, UnicodeDecodeError) as err:  # not gzip, cut short, not text
+        raise ValueError(f"{path}: cannot read 'frame ped x y' text ({err})") from err
     try:
         arr = np.loadtxt(io.StringIO(text), dtype=np.float64, ndmin=2)
         ok = arr.shape[1] == 4 and bool(np.isfinite(arr).all())

@@ -10,7 +10,7 @@ import errno
 import json
 from pathlib import Path
 
-from heronav.common.errors import command, nonnegative_int
+from heronav.common.errors import command, nonnegative_int, positive_int
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -23,7 +23,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--resume", action="store_true", help="continue from OUT/resume")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--device", choices=["auto", "cpu", "cuda"], default=None,
+                   help="override PolicyTrainConfig.device")  # fmt: skip
     p.set_defaults(func=run_train)
+
+    s = subparsers.add_parser(
+        "sweep", help="every (config, seed) training run, resumable, serially / processes / Ray"
+    )
+    s.add_argument("--config", nargs="+", required=True, help="PolicyTrainConfig YAMLs")
+    s.add_argument("--seeds", nargs="+", type=nonnegative_int, default=[0, 1, 2])
+    s.add_argument("--out", default="runs/hero",
+                   help="runs root: OUT/<config name>-s<seed> (bench tables --runs)")  # fmt: skip
+    s.add_argument("--backend", choices=["serial", "process", "ray"], default="serial")
+    s.add_argument("--workers", type=positive_int, default=1,
+                   help="runs at once (processes, or the local Ray instance's CPUs)")  # fmt: skip
+    s.add_argument("--ray-address", default=None, help="ray: join this cluster")
+    s.add_argument("--retries", type=nonnegative_int, default=3,
+                   help="reruns (resumed) of a run whose worker died")  # fmt: skip
+    s.add_argument("--gpus", type=float, default=0.0, help="ray: GPUs per run")
+    s.add_argument("--device", choices=["auto", "cpu", "cuda"], default=None,
+                   help="override every config's device")  # fmt: skip
+    s.add_argument("--status", action="store_true", help="print the progress view and exit")
+    s.set_defaults(func=run_sweep)
 
 
 @command
@@ -40,10 +61,26 @@ def run_train(args: argparse.Namespace) -> int:
     cfg = PolicyTrainConfig.from_yaml(path)
     if args.seed is not None:
         cfg = cfg.replace(seed=args.seed)
+    if args.device is not None:
+        cfg = cfg.replace(device=args.device)
     out = Path(args.out) if args.out else Path("runs/hero") / f"{path.stem}-s{cfg.seed}"
     summary = Trainer(cfg, out).run(resume=args.resume, progress=not args.no_progress)
     if summary is not None:
         keys = ("sr", "cp", "co", "timeout", "ar", "episodes")
         print(json.dumps({k: summary[k] for k in keys}))
     print(f"run directory: {out} (best.pt, checkpoints/, last.pt, log.csv, tb/)")
+    return 0
+
+
+@command
+def run_sweep(args: argparse.Namespace) -> int:
+    """Run (or continue) a sweep, or print its progress view (``--status``)."""
+    from heronav.train.sweep import format_status, plan, status, sweep
+
+    runs = plan(args.config, args.seeds, args.out, device=args.device)
+    if args.status:
+        print(format_status(status(runs)))
+        return 0
+    sweep(runs, backend=args.backend, workers=args.workers, ray_address=args.ray_address,
+          retries=args.retries, gpus=args.gpus)  # fmt: skip
     return 0

@@ -97,6 +97,11 @@ class PolicyTrainConfig(ConfigBase):
     uses training episode seeds from 200,000 s; heronav.evaluation.seeds)."""
     threads: int = bounded(2, 1)
     """Torch threads."""
+    device: Literal["auto", "cpu", "cuda"] = "auto"
+    """Where the networks, the optimiser and the replay batches of the gradient steps live
+    (``auto``: a CUDA GPU where one is visible, else the CPU); the simulator and the decisions
+    of collection and validation run on the CPU, on a copy of the networks refreshed after
+    every round's updates. On the CPU a run is bit for bit the same whatever this says."""
 
     def _validate(self) -> None:
         if self.method != "hero" and self.graph.method != self.method:

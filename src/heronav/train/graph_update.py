@@ -26,21 +26,22 @@ def graph_update(tr: Any, phase: str, idx: np.ndarray) -> float:
     value loss."""
     from heronav.policies import ir_re3, rgl, sg_d3qn
 
-    buf, model, cfg = tr.buffer, tr.model, tr.cfg.graph
-    b = buf.batch(idx)
+    buf, model, cfg, dev = tr.buffer, tr.model, tr.cfg.graph, tr.device
+    b = _to(buf.batch(idx), dev)
     mf = model.encode_map(b["maps"], b["goal_rel"])
     out = model.evaluate(b["robot"], b["humans"], b["mask"], mf)
     if cfg.q_learning:
-        pred = out.gather(1, torch.from_numpy(buf.action[idx])[:, None])[:, 0]
+        pred = out.gather(1, torch.from_numpy(buf.action[idx]).to(dev)[:, None])[:, 0]
     else:
         pred = out
     if phase == "il":
-        y = torch.from_numpy(buf.ret[idx])
+        y = torch.from_numpy(buf.ret[idx]).to(dev)
     else:
-        nb = buf.batch(buf.n_idx[idx])
+        nb = _to(buf.batch(buf.n_idx[idx]), dev)
         with torch.no_grad():
             boot = (sg_d3qn if cfg.q_learning else rgl).bootstrap(model, tr.target, nb)
-            y = torch.from_numpy(buf.n_ret[idx]) + torch.from_numpy(buf.n_disc[idx]) * boot
+            ret, disc = (torch.from_numpy(a).to(dev) for a in (buf.n_ret[idx], buf.n_disc[idx]))
+            y = ret + disc * boot
             if cfg.method == "ir-re3":
                 y = y + ir_re3.intrinsic_reward(
                     model.encoder, nb, k=cfg.intrinsic_k, beta=cfg.intrinsic_beta
@@ -48,7 +49,8 @@ def graph_update(tr: Any, phase: str, idx: np.ndarray) -> float:
     loss = F.mse_loss(pred, y.to(pred.dtype))
     total = loss
     if phase == "il" and cfg.q_learning:
-        total = loss + margin_loss(out, torch.from_numpy(buf.action[idx]), cfg.il_margin)
+        demo = torch.from_numpy(buf.action[idx]).to(dev)
+        total = loss + margin_loss(out, demo, cfg.il_margin)
     tr.opt.zero_grad(set_to_none=True)
     total.backward()
     if tr.cfg.rl.grad_clip > 0:
@@ -56,6 +58,13 @@ def graph_update(tr: Any, phase: str, idx: np.ndarray) -> float:
     tr.opt.step()
     predictor_step(tr, idx)
     return float(loss.detach())
+
+
+def _to(batch: dict[str, Any], device: torch.device | None) -> dict[str, Any]:
+    """A replay batch on ``device`` (as it is on the CPU or with None)."""
+    if device is None or device.type == "cpu":
+        return batch
+    return {k: None if v is None else v.to(device) for k, v in batch.items()}
 
 
 def margin_loss(q: torch.Tensor, demo: torch.Tensor, margin: float) -> torch.Tensor:
@@ -70,7 +79,9 @@ def margin_loss(q: torch.Tensor, demo: torch.Tensor, margin: float) -> torch.Ten
     return ((q + bonus).amax(dim=1) - q_demo).mean()
 
 
-def predictor_loss(model: Any, buf: Any, idx: np.ndarray) -> torch.Tensor | None:
+def predictor_loss(
+    model: Any, buf: Any, idx: np.ndarray, device: torch.device | None = None
+) -> torch.Tensor | None:
     """Mean squared error of the predicted next pedestrian states (position in the frame of
     the record's robot, velocity) over the pedestrians visible in a record and in the one
     after it; None where no record of ``idx`` has a stored successor."""
@@ -80,7 +91,7 @@ def predictor_loss(model: Any, buf: Any, idx: np.ndarray) -> torch.Tensor | None
     if not ok.any():
         return None
     keep = buf.slots(idx[ok], nxt[ok])  # the same slots in both: pedestrian by pedestrian
-    src, dst = buf.batch(idx[ok], keep), buf.batch(nxt[ok], keep)
+    src, dst = _to(buf.batch(idx[ok], keep), device), _to(buf.batch(nxt[ok], keep), device)
     shift = (dst["pos"] - src["pos"]).to(torch.float32)[:, None]
     target = torch.cat((dst["humans"][..., :2] + shift, dst["humans"][..., 2:4]), dim=-1)
     both = src["mask"] & dst["mask"]
@@ -92,7 +103,7 @@ def predictor_loss(model: Any, buf: Any, idx: np.ndarray) -> torch.Tensor | None
 
 def predictor_step(tr: Any, idx: np.ndarray) -> None:
     """Fit the state predictor on the records ``idx`` (one Adam step)."""
-    loss = predictor_loss(tr.model, tr.buffer, idx)
+    loss = predictor_loss(tr.model, tr.buffer, idx, tr.device)
     if loss is None:
         return
     tr.pred_opt.zero_grad(set_to_none=True)

@@ -78,17 +78,22 @@ class Trainer:
         self.env_cfg = cfg.env
         torch.manual_seed(cfg.seed)
         self.graph = cfg.method != "hero"
+        self.device = resolve_device(cfg.device)
         if self.graph:
             rb = cfg.env.robot
             n_actions = len(action_table(rb.v_pref, rb.kinematics, rb.rotation_max_rad))
             self.model: Any = GraphModel(cfg.graph, cfg.env, n_actions)
             self.policy: Any = GraphPolicy(self.model, cfg.env)
-            params = self.model.value_params()
         else:
             self.model = HeroModel(cfg.hero, cfg.env)
             self.policy = HeroPolicy(self.model, cfg.env, predictor=predictor)
-            params = list(self.model.parameters())
+        # The decisions of collection and validation run on the CPU model; the gradient steps
+        # on ``self.model``, the same object on the CPU, a copy on another device.
+        self.act_model = self.model
+        if self.device.type != "cpu":
+            self.model = copy.deepcopy(self.model).to(self.device)
         self.target = copy.deepcopy(self.model).eval()
+        params = self.model.value_params() if self.graph else list(self.model.parameters())
         # foreach: one multi-tensor update for all ~50 parameter tensors (the same Adam).
         self.opt = torch.optim.Adam(params, lr=cfg.il.lr, foreach=True)
         self.pred_opt = (
@@ -236,6 +241,8 @@ class Trainer:
     # ------------------------------------------------------------------ updates
     def _inputs(self, net_model: HeroModel, idx: np.ndarray):
         c, h = self.buffer.candidates(idx)
+        if self.device.type != "cpu":
+            c, h = _candidates_to(c, self.device), h.to(self.device)
         map_loss = None
         mp = net_model.map_predictor
         if mp is not None and c.maps is not None:
@@ -268,13 +275,13 @@ class Trainer:
         c, h, map_loss = self._inputs(self.model, idx)
         v = self.model.value(c, h)[0][:, 0]
         if phase == "il":
-            y = torch.from_numpy(buf.ret[idx])
+            y = torch.from_numpy(buf.ret[idx]).to(self.device)
         else:
-            disc = torch.from_numpy(buf.n_disc[idx])
+            disc = torch.from_numpy(buf.n_disc[idx]).to(self.device)
             with torch.no_grad():
                 c2, h2, _ = self._inputs(self.target, buf.n_idx[idx])
                 v2 = self.target.value(c2, h2)[0][:, 0]
-            y = torch.from_numpy(buf.n_ret[idx]) + disc * v2
+            y = torch.from_numpy(buf.n_ret[idx]).to(self.device) + disc * v2
         loss = F.mse_loss(v, y)
         total = loss if map_loss is None else loss + map_loss
         self.opt.zero_grad(set_to_none=True)
@@ -304,7 +311,8 @@ class Trainer:
         cfg = self.env_cfg
         if cfg.scenario.kind == "crowd+env" and cfg.scenario.split == "train":
             cfg = cfg.replace(scenario={"split": "val"})
-        self.model.eval()
+        self.sync()
+        self.act_model.eval()
         rows = evaluate(
             self.policy,
             cfg,
@@ -466,7 +474,8 @@ class Trainer:
             while pr["episodes"] < cfg.rl.episodes:
                 n = min(ne, cfg.rl.episodes - pr["episodes"])
                 eps = self.epsilon()
-                self.model.eval()
+                self.sync()
+                self.act_model.eval()
                 st = self.collect(self._seeds("rl", pr["episodes"], n), epsilon=eps)
                 pr["episodes"] += n
                 pr["env_steps"] += st["steps"]
@@ -517,10 +526,40 @@ class Trainer:
         return s
 
     def _checkpoint(self, path: Path, **extra: Any) -> None:
+        self.sync()
         if self.graph:
-            save_graph_checkpoint(path, self.model, self.env_cfg, **extra)
+            save_graph_checkpoint(path, self.act_model, self.env_cfg, **extra)
         else:
-            save_checkpoint(path, self.model, self.env_cfg, **extra)
+            save_checkpoint(path, self.act_model, self.env_cfg, **extra)
+
+    def sync(self) -> None:
+        """Copy the trained networks to the CPU model of the decisions (a no-op on the CPU)."""
+        if self.act_model is not self.model:
+            self.act_model.load_state_dict(self.model.state_dict())
+
+
+def resolve_device(name: str) -> torch.device:
+    """``auto``: ``cuda`` where a CUDA GPU is visible, else ``cpu``; ``cuda`` without one is an
+    error naming the setting."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if name == "cuda" and not torch.cuda.is_available():
+        raise ValueError("device: 'cuda', but torch sees no CUDA GPU (use 'auto' or 'cpu')")
+    return torch.device(name)
+
+
+def _candidates_to(c: Any, device: torch.device) -> Any:
+    """A :class:`~heronav.policies.hero_net.Candidates` with every tensor on ``device``."""
+    import dataclasses
+
+    return dataclasses.replace(
+        c,
+        **{
+            f.name: getattr(c, f.name).to(device)
+            for f in dataclasses.fields(c)
+            if isinstance(getattr(c, f.name), torch.Tensor)
+        },  # fmt: skip
+    )
 
 
 def _jsonable(v: Any) -> Any:
