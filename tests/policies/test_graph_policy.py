@@ -127,7 +127,7 @@ def test_rgl_planning_equals_its_recursion_written_out():
     pol = _policy("rgl", env, planning_depth=3, planning_width=2)
     o = pol.observe(sim, st)
     root = pol.root(st, o)
-    q = plan(pol, st, root, None)
+    q = plan(pol, st, root, pol.expand(st, root), None)
     for e in range(2):
         node = _single(root, e)
         x = pol.expand(st, node)
@@ -169,10 +169,21 @@ def test_sg_d3qn_tree_search_equals_its_recursion_written_out():
     pol = _policy("sg-d3qn", env, planning_depth=2, planning_width=4)
     o = pol.observe(sim, st)
     root = pol.root(st, o)
-    q = plan(pol, st, root, None)
+    q = plan(pol, st, root, pol.expand(st, root), None)
     for e in range(2):
         assert np.isfinite(q[e]).sum() == 4
         assert q[e].max() == pytest.approx(_brute_sg(pol, st, _single(root, e), 2, 4), rel=1e-5)
+
+
+def test_exploration_draws_from_every_action_left_in_not_only_the_searched_ones():
+    env, sim, st = _crowd_state(2)
+    pol = _policy("rgl", env)  # width 2: two scored actions per env
+    rng = np.random.default_rng(0)
+    seen = set()
+    for _ in range(40):
+        seen |= set(pol.act(sim, st, epsilon=1.0, rng=rng).tolist())
+    assert np.isfinite(pol.last_q).sum(axis=1).max() == 2
+    assert len(seen) > 20  # uniform over the 126 actions (open space: none meets an obstacle)
 
 
 def test_nearest_action_recovers_the_table_entries():

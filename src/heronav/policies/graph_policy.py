@@ -36,8 +36,8 @@ import torch
 from torch import nn
 
 from heronav.common.config import ConfigBase, bounded
-from heronav.envs.observations import Observer
 from heronav.layouts import NUM_CATEGORIES
+from heronav.policies.discrete import ActionSetPolicy
 from heronav.sim import (
     OUTCOME_RUNNING,
     OUTCOME_TIMEOUT,
@@ -46,9 +46,7 @@ from heronav.sim import (
     Simulator,
     StepInputs,
     WorldState,
-    action_table,
     evaluate_actions,
-    kernel_params,
 )
 
 METHODS: tuple[str, ...] = ("rgl", "sg-d3qn", "ir-re3")
@@ -374,33 +372,28 @@ class Expansion:
     mask: torch.Tensor
 
 
-class GraphPolicy:
+class GraphPolicy(ActionSetPolicy):
     """A graph baseline on the batched simulator (``E`` envs at once): call :meth:`act`
     (action indices) or :meth:`actions` (continuous env actions, the evaluation runner's
     protocol). The method's planning rule is :func:`heronav.policies.rgl.plan` or
-    :func:`heronav.policies.sg_d3qn.plan`.
+    :func:`heronav.policies.sg_d3qn.plan`, from the root's expansion.
 
     :attr:`information` is the information set (``l`` / ``g``) and :attr:`display_name` the
     table's name of the row.
     """
 
     def __init__(self, model: GraphModel, env_cfg: EnvConfig) -> None:
+        super().__init__(env_cfg)
         self.model = model.eval()
         self.cfg = model.cfg
-        self.env_cfg = env_cfg
         self.name = model.cfg.method
         if self.cfg.map_source == "cumulative" and not env_cfg.observation.cumulative_map:
             raise ValueError("map_source 'cumulative' needs observation.cumulative_map = true")
         if env_cfg.observation.relative:
             raise ValueError("observation.relative: the graph baselines read world-frame histories")
-        rb = env_cfg.robot
-        self.table = action_table(rb.v_pref, rb.kinematics, rb.rotation_max_rad)
-        self.gamma_step = env_cfg.reward.gamma ** (env_cfg.dt_s * rb.v_pref)
-        self._par = kernel_params(env_cfg)
-        self._sim: Simulator | None = None
-        self._observer: Observer | None = None
         self.h_in = torch.zeros(0, 0)
-        self.last_q: np.ndarray | None = None
+        self.last_allowed: np.ndarray | None = None
+        """``(E, A)`` the last decision's actions not meeting a known obstacle."""
 
     @property
     def information(self) -> str:
@@ -412,19 +405,9 @@ class GraphPolicy:
         """``RGL-l``, ``SG-D3QN-g``, ... (``RGL`` in open space)."""
         return display_name(self.cfg, layouts=self.env_cfg.scenario.kind == "crowd+env")
 
-    def observer(self, sim: Simulator) -> Observer:
-        """The policy's own observer of ``sim``."""
-        if self._sim is not sim:
-            self._sim, self._observer = sim, Observer(sim)
-        assert self._observer is not None
-        return self._observer
-
     def observe(self, sim: Simulator, state: WorldState) -> GraphObserved:
         """The states of every env's robot and visible pedestrians, and the map window."""
-        ob = self.observer(sim)
-        for e in np.flatnonzero(state.t == 0):
-            ob.reset_env(state, int(e))
-        obs = ob.observe(state)
+        obs = self._observation(sim, state)
         f32 = torch.float32
         hist = obs["humans"]
         mask = torch.from_numpy(obs["humans_mask"].astype(bool))
@@ -573,46 +556,18 @@ class GraphPolicy:
             mf = self.model.encode_map(
                 None if o.window is None else torch.from_numpy(o.window), o.goal_rel
             )
-            return plan(self, state, self.root(state, o), mf)
+            root = self.root(state, o)
+            x = self.expand(state, root)
+            self.last_allowed = self.allowed(x)
+            return plan(self, state, root, x, mf)
 
     def advance(self, state: WorldState, o: GraphObserved) -> None:
         """Nothing to carry between steps (no recurrent state; the trainer's interface)."""
 
-    def act(
-        self,
-        sim: Simulator,
-        state: WorldState,
-        *,
-        epsilon: float = 0.0,
-        rng: np.random.Generator | None = None,
-        observed: GraphObserved | None = None,
-    ) -> np.ndarray:
-        """``(E,)`` action indices: the planning rule's argmax or, with probability
-        ``epsilon``, a uniformly random action among those left in."""
-        o = observed if observed is not None else self.observe(sim, state)
-        q = self.q_values(sim, state, o)
-        self.last_q = q
-        act = np.argmax(q, axis=1)
-        if epsilon > 0:
-            if rng is None:
-                raise ValueError("rng: epsilon-greedy needs a generator")
-            explore = rng.random(state.n_env) < epsilon
-            allowed = q > -np.inf if self.cfg.avoid_known_obstacles else np.ones_like(q, bool)
-            allowed |= ~allowed.any(axis=1, keepdims=True)
-            k = (rng.random(state.n_env) * allowed.sum(axis=1)).astype(np.int64)
-            rand = np.argmax(np.cumsum(allowed, axis=1) > k[:, None], axis=1)
-            act = np.where(explore, rand, act)
-        return act
-
-    def actions(self, sim: Simulator, state: WorldState) -> np.ndarray:
-        """Continuous env actions (``[-1, 1]^2``) equal to the chosen discrete actions."""
-        params = self.table[self.act(sim, state)]
-        rb = self.env_cfg.robot
-        if rb.kinematics == "holonomic":
-            return params / rb.v_pref
-        return np.stack(
-            (params[:, 0] / rb.v_pref * 2.0 - 1.0, params[:, 1] / rb.rotation_max_rad), axis=1
-        )
+    def explore_mask(self, q: np.ndarray) -> np.ndarray | None:
+        """With ``avoid_known_obstacles``, exploration draws from the actions that do not meet
+        a known obstacle (all of them otherwise; the search's unscored actions included)."""
+        return self.last_allowed if self.cfg.avoid_known_obstacles else None
 
 
 def nearest_action(table: np.ndarray, params: np.ndarray, scale: np.ndarray) -> np.ndarray:

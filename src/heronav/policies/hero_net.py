@@ -246,18 +246,37 @@ class MapChannel(nn.Module):
         n_lvl, ch, p = len(feats), feats[0].shape[1], self.grid_uv.shape[0] ** 2
         scale = 2.0 / self.window_m
         gx, gy = (x * scale).reshape(b, a, p), (y * scale).reshape(b, a, p)
-        # Every level in one channels-last table [B, sum H W, C] (a few kB), sampled by one
-        # kernel: the per-point coordinate work is done once per level and env, the result
-        # is already in the MLP's row layout (no per-level outputs, permutes and concatenation).
-        table = torch.cat([f.flatten(2) for f in feats], dim=2).transpose(1, 2).contiguous()
-        samples = _BilinearSample.apply(table, gx, gy, tuple(f.shape[-2:] for f in feats))
+        if gx.device.type == "cpu":
+            # Every level in one channels-last table [B, sum H W, C] (a few kB), sampled by
+            # one kernel: the per-point coordinate work is done once per level and env, the
+            # result is already in the MLP's row layout (no per-level outputs, permutes and
+            # concatenation): several times faster than grid_sample on a CPU core.
+            table = torch.cat([f.flatten(2) for f in feats], dim=2).transpose(1, 2).contiguous()
+            samples = _BilinearSample.apply(table, gx, gy, tuple(f.shape[-2:] for f in feats))
+        else:  # the kernel is CPU code; a GPU (training) samples with grid_sample
+            samples = _grid_sample_levels(feats, gx, gy)
         # The samples are ordered (level, point, channel); the MLP's first layer reads
         # (level, channel, point) (grid_sample's layout): its weight's columns are permuted to
         # match, the same parameters and the same function.
         lin = self.mlp[0]
         w0 = lin.weight.view(-1, n_lvl, ch, p).transpose(2, 3).reshape(lin.weight.shape[0], -1)
-        out = torch.addmm(lin.bias, samples.view(b * a, -1), w0.t()).relu_()
+        out = torch.addmm(lin.bias, samples.reshape(b * a, -1), w0.t()).relu_()
         return out.view(b, a, -1)
+
+
+def _grid_sample_levels(
+    feats: list[torch.Tensor], gx: torch.Tensor, gy: torch.Tensor
+) -> torch.Tensor:
+    """:class:`_BilinearSample` by ``F.grid_sample``: every level of ``feats [B, C, H, W]``
+    at the points ``gx, gy [B, A, P]`` -> ``[B, A, L, P, C]``."""
+    grid = torch.stack((gx, gy), dim=-1)  # [B, A, P, 2]: A rows of P points
+    return torch.stack(
+        [
+            F.grid_sample(f, grid, mode="bilinear", padding_mode="border", align_corners=False)
+            for f in feats
+        ],
+        dim=2,
+    ).permute(0, 3, 2, 4, 1)  # [B, C, L, A, P] -> [B, A, L, P, C]
 
 
 @njit(cache=True, error_model="numpy")
@@ -274,6 +293,10 @@ def _bilinear_corners(gx, gy, hgt, wid, start, r0, r1, dx, wx, wy):
         iy = min(max((gy[q] + one) * (hf * half) - half, zero), hf - one)
         x0, y0 = np.floor(ix), np.floor(iy)
         wx[q], wy[q] = ix - x0, iy - y0
+        # A NaN point (no such input in the network) samples NaN from cell 0, never outside
+        # the table.
+        x0 = x0 if x0 >= zero else zero
+        y0 = y0 if y0 >= zero else zero
         xi, yi = np.int64(x0), np.int64(y0)
         r0[q] = start + yi * wid + xi
         r1[q] = start + min(yi + 1, hgt - 1) * wid + xi
@@ -285,8 +308,8 @@ def _bilinear_kernel(table, gx, gy, hgt, wid, start, out, grad):
     """``out [B, A, L, P, C]`` = the bilinear samples of ``table [B, R, C]`` at the points
     ``gx, gy [B, A, P]`` on each level (``grad=False``); with ``grad=True`` the adjoint:
     ``out`` is the gradient of the samples, and ``table`` (zeroed by the caller) receives
-    the gradient of the table. One pass of coordinates per env and level (vectorised), then
-    the taps, nw ne sw se summed in grid_sample's order."""
+    the gradient of the table. One pass of coordinates per env and level, then the taps
+    (nw, ne, sw, se, summed in grid_sample's order)."""
     n_env, n_cand, n_pt = gx.shape
     n_ch, nq = table.shape[2], n_cand * n_pt
     r0, r1, dx = np.empty(nq, np.int64), np.empty(nq, np.int64), np.empty(nq, np.int64)
@@ -334,7 +357,7 @@ class _BilinearSample(torch.autograd.Function):
     points are inputs of the network, no gradient flows to them)."""
 
     @staticmethod
-    def forward(ctx, table, gx, gy, dims):  # noqa: ANN001, ANN205
+    def forward(ctx, table, gx, gy, dims):
         hgt = np.array([d[0] for d in dims], dtype=np.int64)
         wid = np.array([d[1] for d in dims], dtype=np.int64)
         start = np.concatenate(([0], np.cumsum(hgt * wid)[:-1])).astype(np.int64)
@@ -352,7 +375,7 @@ class _BilinearSample(torch.autograd.Function):
         return out
 
     @staticmethod
-    def backward(ctx, grad_out):  # noqa: ANN001, ANN205
+    def backward(ctx, grad_out):
         gx, gy = ctx.saved_tensors
         hgt, wid, start, shape = ctx.geometry
         grad = grad_out.new_zeros(shape)
@@ -392,28 +415,61 @@ class Candidates:
 
 
 CHUNK_STATES: int = 1024
-"""The value network's channels run over groups of envs of about this many candidate states
-(:meth:`HeroValueNet.lookahead`; a speed setting, the values do not depend on it)."""
+""":class:`HeroValueNet` runs over groups of envs of about this many candidate states (a
+speed setting: the values do not depend on it)."""
+
+
+def _env_groups(mask: torch.Tensor, n_states: int) -> list[tuple[torch.Tensor | None, int]]:
+    """Groups of envs of about :data:`CHUNK_STATES` states (``n_states`` per env), each with
+    the pedestrian slots that one of its envs uses (``mask [B, N]``: up to its last visible
+    one, at least one slot): ``(env indices, or None for all in order; slots)``.
+
+    A hidden pedestrian changes no value (:meth:`SocialChannel.mlp_hidden`), so a group drops
+    the slots after its envs' last visible ones; the envs are sorted by that count, so that
+    few groups need every slot. The groups also keep every temporary small (about 2 MB at
+    most): each stays in the CPU's caches and is reused by the next group's instead of being
+    returned to the OS and faulted in again on every call."""
+    b, n = mask.shape
+    if n == 0:
+        return [(None, 0)]
+    slot = torch.arange(1, n + 1, device=mask.device)
+    used = torch.where(mask, slot, 0).amax(-1).clamp_min(1)
+    groups = max(1, min(b, round(b * n_states / CHUNK_STATES)))
+    if groups == 1:
+        return [(None, int(used.max()))]
+    order = torch.argsort(used, stable=True)
+    return [(idx, int(used[idx].max())) for idx in order.tensor_split(groups)]
+
+
+def _take(t: torch.Tensor | None, envs: torch.Tensor | None) -> torch.Tensor | None:
+    return t if t is None or envs is None else t.index_select(0, envs)
 
 
 def _slots(c: Candidates, envs: torch.Tensor | None, k: int) -> Candidates:
-    """The social-channel inputs of the envs ``envs`` (all: None) with only the first ``k``
-    pedestrian slots (the map inputs are read from the map features instead)."""
-
-    def take(t: torch.Tensor) -> torch.Tensor:
-        return t if envs is None else t.index_select(0, envs)
-
+    """``c`` of the envs ``envs`` (all: None) with only the first ``k`` pedestrian slots (the
+    map window is left out: the map features are given instead)."""
     return Candidates(
-        robot=take(c.robot),
-        humans=take(c.humans)[:, :, :k],
-        node_pos=take(c.node_pos)[:, :, : k + 1],
-        mask=take(c.mask)[:, :k],
-        offset=take(c.offset),
-        angle=take(c.angle),
-        goal_rel=take(c.goal_rel),
+        robot=_take(c.robot, envs),
+        humans=_take(c.humans, envs)[:, :, :k],
+        node_pos=_take(c.node_pos, envs)[:, :, : k + 1],
+        mask=_take(c.mask, envs)[:, :k],
+        offset=_take(c.offset, envs),
+        angle=_take(c.angle, envs),
+        goal_rel=_take(c.goal_rel, envs),
         maps=None,
-        adj=None if c.adj is None else take(c.adj)[:, :, : k + 1, : k + 1],
+        adj=None if c.adj is None else _take(c.adj, envs)[:, :, : k + 1, : k + 1],
     )
+
+
+def _merge(
+    outs: list[tuple[torch.Tensor, ...]], groups: list[tuple[torch.Tensor | None, int]]
+) -> tuple[torch.Tensor, ...]:
+    """The per-group outputs (env axis first) back in the envs' order."""
+    if len(outs) == 1:
+        return outs[0]
+    envs = torch.cat([idx for idx, _ in groups if idx is not None])
+    inv = torch.argsort(envs)
+    return tuple(torch.cat(parts).index_select(0, inv) for parts in zip(*outs, strict=True))
 
 
 class HeroValueNet(nn.Module):
@@ -460,8 +516,16 @@ class HeroValueNet(nn.Module):
         """Values ``[B, A]`` and GRU states ``[B, A, H]`` of the candidates, from the episode's
         state ``h [B, H]`` (zeros at the start, or always with ``recurrent=False``); ``feats``:
         :meth:`encode` of the same window (computed here when omitted)."""
-        hh = self._gru(self._gates_in(self._fused(c, feats)), h)
-        return self.head(hh).squeeze(-1), hh
+        if self.map is not None and feats is None:
+            feats = self.encode(c)
+        groups = _env_groups(c.mask, c.angle.shape[1])
+        outs = []
+        for envs, k in groups:
+            sub = [_take(f, envs) for f in feats] if feats is not None else None
+            hh = self._gru(self._gates_in(self._fused(_slots(c, envs, k), sub)), _take(h, envs))
+            outs.append((self.head(hh).squeeze(-1), hh))
+        v, hh = _merge(outs, groups)
+        return v, hh
 
     def lookahead(
         self, cur: Candidates, cand: Candidates, h: torch.Tensor, feats: list[torch.Tensor] | None
@@ -483,40 +547,21 @@ class HeroValueNet(nn.Module):
             maps=cand.maps,
             adj=None if cur.adj is None or cand.adj is None else torch.cat((cur.adj, cand.adj), 1),
         )
-        gi = self._gates_in(self._fused(both, feats))
-        h_now = self._gru(gi[:, :1], h)[:, 0]
-        hh = self._gru(gi[:, 1:], h_now)
-        return h_now, self.head(hh).squeeze(-1)
+        if self.map is not None and feats is None:
+            feats = self.encode(both)
+        groups = _env_groups(both.mask, both.angle.shape[1])
+        outs = []
+        for envs, k in groups:
+            sub = [_take(f, envs) for f in feats] if feats is not None else None
+            gi = self._gates_in(self._fused(_slots(both, envs, k), sub))
+            h_now = self._gru(gi[:, :1], _take(h, envs))[:, 0]
+            outs.append((h_now, self.head(self._gru(gi[:, 1:], h_now)).squeeze(-1)))
+        h_now, v = _merge(outs, groups)
+        return h_now, v
 
     def _fused(self, c: Candidates, feats: list[torch.Tensor] | None) -> torch.Tensor:
-        """``ReLU(W [F_sa, F_mg] + b)`` ``[B, A, W]`` (Eq. 10 before the GRU).
-
-        Computed over groups of envs of about :data:`CHUNK_STATES` states each, every group
-        with only the pedestrian slots that one of its envs uses (envs sorted by how many they
-        use). A hidden pedestrian changes no value (:meth:`SocialChannel.mlp_hidden`), so the
-        slots after an env's last visible one can be dropped; the groups keep every
-        temporary small enough to stay in the CPU's caches and to be reused by the next
-        group instead of being returned to the OS and faulted in again on every call."""
-        if self.map is not None:
-            feats = self.encode(c) if feats is None else feats
-        b, a = c.angle.shape
-        n = c.mask.shape[-1]
-        slot = torch.arange(1, n + 1, device=c.mask.device)
-        used = torch.where(c.mask, slot, 0).amax(-1).clamp_min(1) if n > 0 else slot[:0]
-        groups = max(1, min(b, round(b * a / CHUNK_STATES)))
-        if groups == 1 or n == 0:
-            k = int(used.max()) if n > 0 else 0
-            return self._fused_part(_slots(c, None, k) if k < n else c, feats)
-        order = torch.argsort(used, stable=True)
-        parts = []
-        for idx in order.tensor_split(groups):
-            k = int(used[idx].max())
-            sub = None if feats is None else [f.index_select(0, idx) for f in feats]
-            parts.append(self._fused_part(_slots(c, idx, k), sub))
-        return torch.cat(parts).index_select(0, torch.argsort(order))
-
-    def _fused_part(self, c: Candidates, feats: list[torch.Tensor] | None) -> torch.Tensor:
-        """:meth:`_fused` of one group of envs (``feats``: their map features, or None).
+        """``ReLU(W [F_sa, F_mg] + b)`` ``[B, A, W]`` (Eq. 10 before the GRU); ``feats``: the
+        map features of the same envs (None without the map channel).
 
         ``F_sa`` and ``F_mg`` both end in a linear layer (their MLPs' last), and ``W`` is
         linear in them: ``W_s (L_s y_s + c_s) + W_m (L_m y_m + c_m) + b`` is computed as

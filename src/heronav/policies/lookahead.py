@@ -28,9 +28,9 @@ from typing import Any
 import numpy as np
 import torch
 
-from heronav.envs.observations import Observer
 from heronav.geometry import world_to_cell
 from heronav.layouts import goal_distance_field
+from heronav.policies.discrete import ActionSetPolicy
 from heronav.policies.hero_checkpoint import load_checkpoint, save_checkpoint, shipped_checkpoint
 from heronav.policies.hero_config import (
     INFORMATION_SETS,
@@ -51,9 +51,7 @@ from heronav.sim import (
     Simulator,
     StepInputs,
     WorldState,
-    action_table,
     evaluate_actions,
-    kernel_params,
     pedestrian_futures,
 )
 
@@ -101,7 +99,7 @@ class Observed:
     net_maps: torch.Tensor | None
 
 
-class HeroPolicy:
+class HeroPolicy(ActionSetPolicy):
     """One-step lookahead with a :class:`HeroModel` (Eq. 1), for ``E`` envs at once.
 
     Call :meth:`act` (action indices) or :meth:`actions` (continuous env actions, the
@@ -128,13 +126,13 @@ class HeroPolicy:
         predictor: Predictor | None = None,
         true_futures: bool = False,
     ) -> None:
+        super().__init__(env_cfg)
         self.model = model.eval()
         self.true_futures = bool(true_futures)
         if self.true_futures and env_cfg.observation.relative:
             raise ValueError("true_futures: needs world-frame observations (observation.relative)")
         self._venv: Any = None
         self.cfg = model.cfg
-        self.env_cfg = env_cfg
         if self.cfg.goal_distance == "observed_geodesic" and not env_cfg.observation.cumulative_map:
             raise ValueError(
                 "goal_distance 'observed_geodesic' needs observation.cumulative_map = true"
@@ -144,16 +142,9 @@ class HeroPolicy:
             raise ValueError(
                 f"predictor: trained at {self.predictor.dt_s} s, the env steps {env_cfg.dt_s} s"
             )
-        rb = env_cfg.robot
-        self.table = action_table(rb.v_pref, rb.kinematics, rb.rotation_max_rad)
-        self.gamma_step = env_cfg.reward.gamma ** (env_cfg.dt_s * rb.v_pref)
-        self._observer: Observer | None = None
-        self._sim: Simulator | None = None
         self.hidden = torch.zeros(0, model.value.hidden_size)
         self.h_in = torch.zeros(0, model.value.hidden_size)
         self._goal_fields: dict[int, tuple[tuple[Any, ...], np.ndarray]] = {}
-        self._par = kernel_params(env_cfg)
-        self.last_q: np.ndarray | None = None
         self.last_obstacle_hit: np.ndarray | None = None
 
     @property
@@ -178,19 +169,9 @@ class HeroPolicy:
         self._venv = venv
 
     # ---------------------------------------------------------------- observation
-    def observer(self, sim: Simulator) -> Observer:
-        """The policy's own observer of ``sim`` (the env's observation model)."""
-        if self._sim is not sim:
-            self._sim, self._observer = sim, Observer(sim)
-        assert self._observer is not None
-        return self._observer
-
     def observe(self, sim: Simulator, state: WorldState) -> Observed:
         """Inputs of the current state of every env (A = 1) and the predicted futures."""
-        ob = self.observer(sim)
-        for e in np.flatnonzero(state.t == 0):
-            ob.reset_env(state, int(e))
-        obs = ob.observe(state)
+        obs = self._observation(sim, state)
         order = _visible_first(obs)
         k = self.cfg.net.horizon
         mask = torch.from_numpy(obs["humans_mask"].astype(bool))
@@ -413,43 +394,9 @@ class HeroPolicy:
             q[self.last_obstacle_hit] = -np.inf
         return q
 
-    def act(
-        self,
-        sim: Simulator,
-        state: WorldState,
-        *,
-        epsilon: float = 0.0,
-        rng: np.random.Generator | None = None,
-        observed: Observed | None = None,
-    ) -> np.ndarray:
-        """``(E,)`` action indices: the lookahead's argmax, or with probability ``epsilon`` a
-        uniformly random action (exploration over the action set, DESIGN.md)."""
-        o = observed if observed is not None else self.observe(sim, state)
-        q = self.q_values(sim, state, o)
-        self.last_q = q
-        act = np.argmax(q, axis=1)
-        if epsilon > 0:
-            if rng is None:
-                raise ValueError("rng: epsilon-greedy needs a generator")
-            explore = rng.random(state.n_env) < epsilon
-            if self.cfg.avoid_known_obstacles:  # uniform over the actions left in
-                allowed = np.isfinite(q)
-                k = (rng.random(state.n_env) * allowed.sum(axis=1)).astype(np.int64)
-                rand = np.argmax(np.cumsum(allowed, axis=1) > k[:, None], axis=1)
-            else:
-                rand = rng.integers(0, q.shape[1], state.n_env)
-            act = np.where(explore, rand, act)
-        return act
-
-    def actions(self, sim: Simulator, state: WorldState) -> np.ndarray:
-        """Continuous env actions (``[-1, 1]^2``) equal to the chosen discrete actions."""
-        params = self.table[self.act(sim, state)]
-        rb = self.env_cfg.robot
-        if rb.kinematics == "holonomic":
-            return params / rb.v_pref
-        return np.stack(
-            (params[:, 0] / rb.v_pref * 2.0 - 1.0, params[:, 1] / rb.rotation_max_rad), axis=1
-        )
+    def explore_mask(self, q: np.ndarray) -> np.ndarray | None:
+        """With ``avoid_known_obstacles``, exploration draws from the actions left in."""
+        return np.isfinite(q) if self.cfg.avoid_known_obstacles else None
 
 
 def _visible_first(obs: dict[str, np.ndarray]) -> np.ndarray:

@@ -333,14 +333,13 @@ def v_planning(
     return v_nodes / depth + (depth - 1) / depth * ret.max(axis=1)
 
 
-def plan(pol: Any, state: Any, root: Any, mf: torch.Tensor | None) -> np.ndarray:
+def plan(pol: Any, state: Any, root: Any, x: Any, mf: torch.Tensor | None) -> np.ndarray:
     """RGL's decision (``model_predictive_rl.py`` ``predict``): every action's one-step value
     ``r + g V(s_a)`` (the reward of the transition against the state predictor's pedestrians),
     the best ``w`` kept (action clipping), each scored ``r + g V_planning(s_a, d, w)``;
     ``(E, A)`` scores, ``-inf`` for the actions not kept. Depth 1 is the one-step lookahead
-    over every action."""
+    over every action. ``x``: the root's expansion (:meth:`GraphPolicy.expand`)."""
     d, w = pol.cfg.depth, pol.cfg.width
-    x = pol.expand(state, root)
     v = _values(pol, x, mf, root.env)
     one = _one_step(pol, x, v)
     if d <= 1:

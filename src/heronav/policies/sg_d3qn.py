@@ -244,13 +244,14 @@ def _q(pol: Any, nodes: Any, mf: torch.Tensor | None) -> np.ndarray:
 
 def _scores(
     pol: Any, state: Any, nodes: Any, q: np.ndarray, depth: int, width: int,
-    mf: torch.Tensor | None,
+    mf: torch.Tensor | None, x: Any = None,
 ) -> np.ndarray:  # fmt: skip
     """SG-D3QN's ``V_planning`` below a node set (``tree_searchrl.py``): the ``w`` actions of
     highest Q (of those left in), each scored ``(r + g V(s_a) + Q(s, a)) / 2`` with
     ``V(s_a)`` the best score one level down at half the width (``max_a Q`` at the last
-    level), no bootstrap on terminal steps; ``(B, A)``, ``-inf`` for the others."""
-    x = pol.expand(state, nodes)
+    level), no bootstrap on terminal steps; ``(B, A)``, ``-inf`` for the others. ``x``: the
+    nodes' expansion where it is known."""
+    x = pol.expand(state, nodes) if x is None else x
     qm = np.where(pol.allowed(x), q, -np.inf)
     pick = top_actions(qm, width)
     rows = np.arange(len(nodes.env))[:, None]
@@ -268,11 +269,12 @@ def _scores(
     return out
 
 
-def plan(pol: Any, state: Any, root: Any, mf: torch.Tensor | None) -> np.ndarray:
+def plan(pol: Any, state: Any, root: Any, x: Any, mf: torch.Tensor | None) -> np.ndarray:
     """SG-D3QN's online tree search from the observed states (depth ``d``, width ``w``
     halving per level; the reward of each predicted step is the env's own, against the state
-    predictor's pedestrians): ``(E, A)`` scores, ``-inf`` outside the searched actions."""
-    return _scores(pol, state, root, _q(pol, root, mf), pol.cfg.depth, pol.cfg.width, mf)
+    predictor's pedestrians): ``(E, A)`` scores, ``-inf`` outside the searched actions.
+    ``x``: the root's expansion (:meth:`GraphPolicy.expand`)."""
+    return _scores(pol, state, root, _q(pol, root, mf), pol.cfg.depth, pol.cfg.width, mf, x)
 
 
 def bootstrap(model: Any, target: Any, nb: dict[str, Any]) -> torch.Tensor:
