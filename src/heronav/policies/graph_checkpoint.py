@@ -9,12 +9,12 @@ from typing import Any
 from heronav.common.checkpoints import load_torch, save_torch
 from heronav.common.errors import FileFormatError
 from heronav.policies.graph_policy import METHODS, GraphConfig, GraphModel
+from heronav.policies.hero_checkpoint import check_kind, shipped_file
 from heronav.sim import EnvConfig, action_table
 
 FORMAT = "heronav.graph/1"
 
-WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
-"""Shipped checkpoints (``<method>-crowd.pt``, ``<method>-{l,g}-env.pt``)."""
+# Shipped as ``<method>-crowd.pt`` and ``<method>-{l,g}-env.pt`` beside HERO's.
 
 
 def save_graph_checkpoint(
@@ -54,19 +54,9 @@ def shipped_graph_checkpoint(method: str, kind: str, variant: str = "l") -> Path
     variant (l / g)."""
     if method not in METHODS:
         raise ValueError(f"method: {method!r} is not one of {list(METHODS)}")
-    if variant not in ("l", "g"):
-        raise ValueError(f"variant: {variant!r} is not one of ['l', 'g']")
-    if kind not in ("crowd", "crowd+env", "dataset"):
-        raise ValueError(f"kind: {kind!r} is not one of ['crowd', 'crowd+env', 'dataset']")
+    check_kind(kind, variant)
     name = f"{method}-{variant}-env.pt" if kind == "crowd+env" else f"{method}-crowd.pt"
-    path = WEIGHTS_DIR / name
-    if not path.is_file():
-        shipped = sorted(p.name for p in WEIGHTS_DIR.glob("*.pt")) if WEIGHTS_DIR.is_dir() else []
-        raise FileNotFoundError(
-            f"no shipped {method} model for {kind!r} ({name}); shipped: {shipped}; "
-            "pass --checkpoint"
-        )
-    return path
+    return shipped_file(name, method, kind)
 
 
 __all__ = ["load_graph_checkpoint", "save_graph_checkpoint", "shipped_graph_checkpoint"]

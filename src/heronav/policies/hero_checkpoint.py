@@ -33,16 +33,26 @@ def shipped_checkpoint(kind: str, variant: str = "l") -> Path:
     """The shipped model of a scenario kind (``crowd`` / ``crowd+env`` / ``dataset``) and
     variant (l / g). The ETH/UCY replay (``dataset``) is open space: the crowd model, not
     retrained on the recordings (as the paper's Table 2 reads)."""
+    check_kind(kind, variant)
+    return shipped_file(f"hero-{variant}-{'env' if kind == 'crowd+env' else 'crowd'}.pt",
+                        f"HERO-{variant}", kind)  # fmt: skip
+
+
+def check_kind(kind: str, variant: str) -> None:
+    """A scenario kind and a map variant of the shipped models, or a ValueError naming them."""
     if variant not in ("l", "g"):
         raise ValueError(f"variant: {variant!r} is not one of ['l', 'g']")
     if kind not in ("crowd", "crowd+env", "dataset"):
         raise ValueError(f"kind: {kind!r} is not one of ['crowd', 'crowd+env', 'dataset']")
-    path = WEIGHTS_DIR / f"hero-{variant}-{'env' if kind == 'crowd+env' else 'crowd'}.pt"
+
+
+def shipped_file(name: str, what: str, kind: str) -> Path:
+    """``WEIGHTS_DIR / name``, or a FileNotFoundError listing what is shipped."""
+    path = WEIGHTS_DIR / name
     if not path.is_file():
         shipped = sorted(p.name for p in WEIGHTS_DIR.glob("*.pt")) if WEIGHTS_DIR.is_dir() else []
         raise FileNotFoundError(
-            f"no shipped HERO-{variant} model for {kind!r} ({path.name}); shipped: {shipped}; "
-            "pass --checkpoint"
+            f"no shipped {what} model for {kind!r} ({name}); shipped: {shipped}; pass --checkpoint"
         )
     return path
 

@@ -266,34 +266,48 @@ class RGLValueNet(nn.Module):
         return self.value(z).squeeze(-1)
 
 
-class RGLStatePredictor(nn.Module):
-    """RGL's learned state predictor (RGL ``state_predictor.py``, ``share_graph_model = False``):
-    its own :class:`RelationalGraph` and a motion head ``x_dim -> 64 -> 5`` applied to every
-    pedestrian node.
+class GraphStatePredictor(nn.Module):
+    """A learned state predictor: a graph model of its own and a motion head
+    ``x_dim -> 64 -> 5`` applied to every pedestrian node (RGL ``state_predictor.py`` with
+    ``share_graph_model = False``; SG-D3QN keeps it with its graph attention network).
 
     Like RGL (``human_motion_predictor(state_embedding)[:, 1:, :]``, trained with an MSE against
     the observed next human states), the head outputs each pedestrian's next 5-d state
     (px, py, vx, vy, radius) itself, not a change to the current one.
 
     Args:
-        cfg: sizes (default :class:`RGLNetConfig`).
+        graph: ``(robot, humans, mask) -> [..., N + 1, x_dim]`` node embeddings.
+        x_dim: their width.
+        motion_hidden: hidden widths of the motion head.
     """
 
-    def __init__(self, cfg: RGLNetConfig | None = None) -> None:
+    def __init__(self, graph: nn.Module, x_dim: int, motion_hidden: tuple[int, ...]) -> None:
         super().__init__()
-        self.cfg = cfg = cfg or RGLNetConfig()
-        self.graph = RelationalGraph(cfg)
-        self.motion = mlp((cfg.x_dim, *cfg.motion_hidden, HUMAN_FEATURES))
+        self.graph = graph
+        self.motion = mlp((x_dim, *motion_hidden, HUMAN_FEATURES))
 
     def forward(
         self, robot: torch.Tensor, humans: torch.Tensor, mask: torch.Tensor
     ) -> torch.Tensor:
         """``robot [..., 9]``, ``humans [..., N, 5]``, ``mask [..., N]`` -> the predicted next
         states ``[..., N, 5]``; the masked slots are zeros."""
-        h = self.graph(robot, humans, mask)[..., 1:, :]
-        pred = self.motion(h)
+        pred = self.motion(self.graph(robot, humans, mask)[..., 1:, :])
         vis = mask.expand(pred.shape[:-1]).unsqueeze(-1)
         return torch.where(vis, pred, torch.zeros_like(pred))
+
+
+class RGLStatePredictor(GraphStatePredictor):
+    """RGL's learned state predictor: :class:`GraphStatePredictor` with its own
+    :class:`RelationalGraph`.
+
+    Args:
+        cfg: sizes (default :class:`RGLNetConfig`).
+    """
+
+    def __init__(self, cfg: RGLNetConfig | None = None) -> None:
+        cfg = cfg or RGLNetConfig()
+        super().__init__(RelationalGraph(cfg), cfg.x_dim, cfg.motion_hidden)
+        self.cfg = cfg
 
 
 # ------------------------------------------------------------------------------ planning

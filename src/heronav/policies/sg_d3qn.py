@@ -43,6 +43,7 @@ from heronav.policies.graph_policy import top_actions
 from heronav.policies.rgl import (
     HUMAN_FEATURES,
     ROBOT_FEATURES,
+    GraphStatePredictor,
     check_graph_inputs,
     fuse_map_features,
     masked_softmax,
@@ -207,30 +208,19 @@ class DuelingQNet(nn.Module):
         return v.unsqueeze(-1) + a - a.mean(dim=-1, keepdim=True)
 
 
-class SGD3QNStatePredictor(nn.Module):
+class SGD3QNStatePredictor(GraphStatePredictor):
     """SG-D3QN's learned state predictor (``state_predictor.py``, ``share_graph_model = False``):
-    its own :class:`GraphAttention` and a motion head ``x_dim -> 64 -> 5`` on every pedestrian
-    node. As in SG-D3QN (``human_motion_predictor(state_embedding)[:, 1:, :]``), the head outputs
-    each pedestrian's next 5-d state itself, not a change to the current one.
+    :class:`~heronav.policies.rgl.GraphStatePredictor` with its own :class:`GraphAttention`
+    (the next 5-d state itself, as SG-D3QN).
 
     Args:
         cfg: sizes (default :class:`SGD3QNNetConfig`).
     """
 
     def __init__(self, cfg: SGD3QNNetConfig | None = None) -> None:
-        super().__init__()
-        self.cfg = cfg = cfg or SGD3QNNetConfig()
-        self.graph = GraphAttention(cfg)
-        self.motion = mlp((cfg.x_dim, *cfg.motion_hidden, HUMAN_FEATURES))
-
-    def forward(
-        self, robot: torch.Tensor, humans: torch.Tensor, mask: torch.Tensor
-    ) -> torch.Tensor:
-        """``robot [..., 9]``, ``humans [..., N, 5]``, ``mask [..., N]`` -> the predicted next
-        states ``[..., N, 5]``; the masked slots are zeros."""
-        pred = self.motion(self.graph(robot, humans, mask)[..., 1:, :])
-        vis = mask.expand(pred.shape[:-1]).unsqueeze(-1)
-        return torch.where(vis, pred, torch.zeros_like(pred))
+        cfg = cfg or SGD3QNNetConfig()
+        super().__init__(GraphAttention(cfg), cfg.x_dim, cfg.motion_hidden)
+        self.cfg = cfg
 
 
 # ------------------------------------------------------------------------------ planning
