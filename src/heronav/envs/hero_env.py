@@ -92,8 +92,8 @@ class ActionMap:
 
 
 def _shown(value: Any) -> str:
-    """A short ``repr`` of an action for an error message."""
-    text = repr(value)
+    """A short one-line ``repr`` of an action for an error message."""
+    text = " ".join(repr(value).split())
     return text if len(text) <= 80 else text[:77] + "..."
 
 

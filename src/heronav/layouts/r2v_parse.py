@@ -92,8 +92,7 @@ def parse_r2v(path: str | Path) -> list[Primitive]:
         cat = fields[4]
         if cat not in KNOWN:
             raise ValueError(
-                f"{path}: line {lineno}: unknown category {cat!r}; "
-                f"expected one of {list(KNOWN)}"
+                f"{path}: line {lineno}: unknown category {cat!r}; expected one of {list(KNOWN)}"
             )
         try:
             aux = [int(float(v)) for v in fields[5:]]
