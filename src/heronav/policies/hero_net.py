@@ -127,7 +127,8 @@ class SocialChannel(nn.Module):
         # row reads a hidden column) and makes the hidden nodes' outputs exactly 0 after each
         # ReLU. Since the outputs are >= 0, the max over all pedestrian nodes is then the max
         # over the visible ones, and 0 where none is visible: the masked max pooling without
-        # a masked copy of the node features (the adjacency is 8x smaller than they are).
+        # a masked copy of the node features (the adjacency has N + 1 entries per node, the
+        # features 64).
         vis = torch.cat((torch.ones_like(mask[..., :1]), mask), dim=-1).to(a.dtype)
         a = a * vis.unsqueeze(-1)
         # The embeddings' last layers and the first GCN layer's weight compose to one linear
@@ -426,9 +427,9 @@ def _env_groups(mask: torch.Tensor, n_states: int) -> list[tuple[torch.Tensor | 
 
     A hidden pedestrian changes no value (:meth:`SocialChannel.mlp_hidden`), so a group drops
     the slots after its envs' last visible ones; the envs are sorted by that count, so that
-    few groups need every slot. The groups also keep every temporary small (about 2 MB at
-    most): each stays in the CPU's caches and is reused by the next group's instead of being
-    returned to the OS and faulted in again on every call."""
+    few groups need every slot. The groups also keep every temporary small (2.5 MB at most
+    at 1024 states): each stays in the CPU's caches and is reused by the next group's
+    instead of being returned to the OS and faulted in again on every call."""
     b, n = mask.shape
     if n == 0:
         return [(None, 0)]
