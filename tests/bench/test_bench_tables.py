@@ -51,10 +51,13 @@ def test_protocol_cells_and_configs():
 
 
 def test_method_specs_and_chunks_reject_bad_input():
-    with pytest.raises(ValueError, match="kind: 'rgl' is not one of"):
-        MethodSpec("rgl")
-    with pytest.raises(ValueError, match="checkpoint: required for kind 'hero'"):
-        MethodSpec("hero")
+    with pytest.raises(ValueError, match="kind: 'sarl' is not one of"):
+        MethodSpec("sarl")
+    for kind in ("hero", "rgl", "sg-d3qn", "ir-re3"):
+        with pytest.raises(ValueError, match=r"checkpoint: required for the kinds \['hero'"):
+            MethodSpec(kind)
+    with pytest.raises(ValueError, match="and only for them"):
+        MethodSpec("orca", checkpoint="x.pt")
     with pytest.raises(ValueError, match="backend: 'mpi'"):
         run_episodes(MethodSpec("orca"), cell_config(Cell("crowd")), "test", 0, 2, backend="mpi")
     got = chunks(MethodSpec("orca"), cell_config(Cell("crowd")), "test", 5, 7, chunk=3)
@@ -70,8 +73,12 @@ def test_the_shipped_models_are_labelled_by_what_they_know():
     assert have[0].spec.checkpoint == str(shipped_checkpoint("crowd+env", "l"))
     assert all(r.spec is None and r.missing for r in env["HERO-l"].runs)
     assert all(r.spec is None for r in env["RGL-g"].runs)
+    cmd = env["SG-D3QN-l"].runs[1].missing
+    assert cmd == "heronav train --config configs/sg-d3qn-l-env.yaml --seed 1"
+    assert {"RGL-l", "RGL-g", "SG-D3QN-g", "IR-RE3-l", "IR-RE3-g"} <= set(env)
     crowd = {m.label: m for m in methods("crowd", table=2)}
-    assert set(crowd) == {"ORCA*-k", "RGL-l", "HERO-l", "ceiling (clairvoyant)"}
+    assert set(crowd) == {"ORCA*-k", "RGL", "HERO-l", "ceiling (clairvoyant)"}
+    assert crowd["RGL"].runs[0].missing == "heronav train --config configs/rgl-crowd.yaml --seed 0"
     assert crowd["ceiling (clairvoyant)"].runs[0].spec is None  # no layout to plan in
 
 
