@@ -128,8 +128,13 @@ def test_tables_are_cached_resumed_and_list_what_is_missing(bench_cache, tmp_pat
 
 
 def test_the_dataset_table_runs_the_crowd_models_on_the_recordings(bench_cache, tmp_path):
-    assert main(["bench", "tables", "--table", "3", "--episodes", "2", "--methods", "ORCA*",
+    assert main(["bench", "tables", "--table", "3", "--episodes", "6", "--methods", "ORCA*",
                  "HERO", "--out", str(tmp_path)]) == 0  # fmt: skip
+    md = (tmp_path / "tables.md").read_text()
+    scenes = md[md.index("Per scene"):].splitlines()
+    assert scenes[2] == "| method | seed | eth | hotel | univ | zara1 | zara2 |"
+    orca = next(line for line in scenes if line.startswith("| ORCA*-k |")).split(" | ")
+    assert all(" / " in c for c in orca[2:])  # 6 episodes: scenes 0..4, eth twice
     rows = (tmp_path / "cells.csv").read_text().splitlines()[1:]
     ok = [r.split(",")[3:6] for r in rows if ",ok," in r]
     assert ok == [["ORCA*-k", "", "ok"], ["HERO-l", "1", "ok"]]

@@ -376,7 +376,35 @@ def markdown(results: Sequence[RunResult], episodes: int) -> str:
                     missing.append(f"- {m.label}{which}: {text}")
             if missing:
                 lines += ["", "Missing (not run, nothing filled in):", *missing]
+            if cell.setting == "dataset":
+                lines += per_scene(group)
     return "\n".join(lines) + "\n"
+
+
+def per_scene(group: Sequence[RunResult]) -> list[str]:
+    """The ``dataset`` cell's runs split by scene (episode ``k`` replays scene ``k mod 5``,
+    :mod:`heronav.bench.protocol`): ``SR [95% CI] / CP`` per scene, the markdown lines."""
+    from heronav.sim.replay import SCENES
+
+    have = [r for r in group if r.rows]
+    if not have:
+        return []
+    head = "| method | seed | " + " | ".join(SCENES) + " |"
+    out = ["", "Per scene, SR [95% CI] / CP:", "", head, "|---" * (2 + len(SCENES)) + "|"]
+    for r in have:
+        vals = []
+        for i in range(len(SCENES)):
+            rows = [x for x in r.rows or [] if int(x["episode"]) % len(SCENES) == i]
+            if not rows:
+                vals.append("")
+                continue
+            sm = summarize(rows)
+            vals.append(
+                f"{sm['sr']:.3f} [{sm['sr_low']:.3f}, {sm['sr_high']:.3f}] / {sm['cp']:.3f}"
+            )
+        seed = "" if r.run.seed is None else str(r.run.seed)
+        out.append(f"| {r.method.label} | {seed} | " + " | ".join(vals) + " |")
+    return out
 
 
 def overview(results: Sequence[RunResult]) -> list[str]:
