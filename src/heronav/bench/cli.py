@@ -164,6 +164,8 @@ def register(subparsers: Any) -> None:
 
     d = subparsers.add_parser("demo", help="shipped models and baselines on the crowd test seeds")
     d.add_argument("--episodes", type=positive_int, default=100)
+    d.add_argument("--env-episodes", type=positive_int, default=16,
+                   help="episodes in the furnished test homes (crowd+env)")  # fmt: skip
     d.add_argument("--out", default="demo", help="directory for the recorded HERO episode")
     d.set_defaults(func=run_demo)
 
@@ -344,7 +346,9 @@ def _render(
 
 def run_demo(args: argparse.Namespace) -> int:
     """The main job on the shipped defaults: ORCA*, the geodesic planner and the shipped HERO
-    model on CrowdNav's crowd test episodes, one table each, and a recorded HERO episode."""
+    model on CrowdNav's crowd test episodes, one table each, and a recorded HERO episode; then
+    the planner and the shipped crowd+env HERO model in the furnished test homes (the protocol's
+    headline density), their tables, and a recorded episode with its layout figure."""
     from heronav.evaluation import evaluate, format_table, summarize
     from heronav.evaluation.seeds import episode_seeds
     from heronav.policies import make_policy
@@ -363,4 +367,19 @@ def run_demo(args: argparse.Namespace) -> int:
         rows = evaluate(pol, cfg, seeds, n_env=16, progress=True)
         print(format_table(summarize(rows), f"{name} / crowd / 5 humans / test seeds"))
     print(_render(hero, cfg, seeds[0], out / "hero-crowd.gif", 4, "HERO-l"))
+    from heronav.bench.protocol import HEADLINE_DENSITY, Cell, cell_config
+    from heronav.bench.runners import MethodSpec
+
+    env_cfg = cell_config(Cell("crowd+env", HEADLINE_DENSITY)).replace(action="continuous")
+    env_seeds = episode_seeds("test", args.env_episodes)
+    spec = MethodSpec("hero", checkpoint=str(shipped_checkpoint("crowd+env", "l")))
+    hero_env, run_cfg = spec.build(env_cfg)
+    where = f"crowd+env / {HEADLINE_DENSITY} per m2 / test homes"
+    for name, pol, c in (("planner", make_policy("planner"), env_cfg),
+                         (hero_env.display_name, hero_env, run_cfg)):  # fmt: skip
+        rows = evaluate(pol, c, env_seeds, n_env=16, progress=True)
+        print(format_table(summarize(rows), f"{name} / {where}"))
+    k = min(4, len(env_seeds) - 1)  # the README's episode
+    print(_render(hero_env, run_cfg, env_seeds[k], out / "hero-env.gif", 4,
+                  hero_env.display_name, episode=k))  # fmt: skip
     return 0
