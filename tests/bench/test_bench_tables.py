@@ -79,7 +79,7 @@ def test_the_shipped_models_are_labelled_by_what_they_know():
     crowd = {m.label: m for m in methods("crowd", table=2)}
     assert set(crowd) == {"ORCA*-k", "RGL", "HERO-l", "ceiling (clairvoyant)"}
     assert crowd["RGL"].runs[0].missing == "heronav train --config configs/rgl-crowd.yaml --seed 0"
-    assert crowd["ceiling (clairvoyant)"].runs[0].spec is None  # no layout to plan in
+    assert crowd["ceiling (clairvoyant)"].runs[0].spec == MethodSpec("clairvoyant")
 
 
 @pytest.mark.parametrize("backend", ["process", "ray"])

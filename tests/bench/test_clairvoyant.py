@@ -24,7 +24,7 @@ def test_the_future_read_is_the_crowd_the_env_plays_whatever_the_robot_does():
     venv.reset(seed=[7], options={"layout": 1})
     peds, active = pedestrian_futures(venv.sim, venv.state, venv.np_random_list, 30)
     peds, active = peds[0], active[0]
-    assert active.sum() > 0
+    assert active.shape == peds.shape[:2] and active.sum() > 0
     rng = np.random.default_rng(0)
     for t in range(1, 31):
         _, _, term, trunc, _ = venv.step(rng.integers(0, 126, size=1))
@@ -61,11 +61,12 @@ def _open_search(start, goal, peds, n_steps=20):
     plan = search(
         SearchInputs(
             par=kernel_params(crowd_preset(0)), start=np.asarray(start, float),
-            goal=np.asarray(goal, float), peds=peds, active=np.ones(peds.shape[1], dtype=np.bool_),
+            goal=np.asarray(goal, float), peds=peds, active=np.ones(peds.shape[:2], dtype=np.bool_),
             ped_r=np.full(peds.shape[1], 0.3), robot_r=0.3, table=action_table(1.0, "holonomic"),
             lattice=np.full((400, 400), 100.0), lattice_x0=-5.0, lattice_y0=-5.0,
             lattice_step=0.025, segs=np.zeros((0, 4)), field=np.zeros((100, 100)),
-            field_x0=-5.0, field_y0=-5.0, field_res=0.1, reach_m=0.25, dedup_m=0.05,
+            field_x0=-5.0, field_y0=-5.0, field_res=0.1, reach_m=0.25, field_slack=1.09,
+            dedup_m=0.05,
             sample_m=0.05, max_states=1_000_000,
         )
     )  # fmt: skip
@@ -129,3 +130,15 @@ def test_threaded_planning_equals_planning_one_after_the_other():
     assert sum(p is not None for p in plans[0]) >= 1
     for a, b in zip(*plans, strict=True):
         assert (a is None and b is None) or np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("setting", ["crowd", "dataset"])
+def test_open_space_plans_replay_in_the_env(setting):
+    from heronav.sim import dataset_preset
+
+    cfg = crowd_preset(5) if setting == "crowd" else dataset_preset("all", "test")
+    rows = run(cfg, episode_seeds("test", 3))
+    found = [r for r in rows if r["status"] == "found"]
+    assert len(found) >= 2, [r["status"] for r in rows]
+    # the env replays each found plan to the goal, in the planned number of steps
+    assert all(r["outcome"] == "success" and r["steps"] == r["planned_steps"] for r in found)

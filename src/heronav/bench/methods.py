@@ -95,11 +95,7 @@ def methods(setting: str, *, table: int, runs_dir: str | Path = RUNS_DIR) -> tup
         Method("ORCA*", "k", False, (Run(None, MethodSpec("orca")),)),
         Method("planner", "k", False, (Run(None, MethodSpec("planner")),)),
     )
-    if setting == "crowd+env":
-        ceiling_run = Run(None, MethodSpec("clairvoyant"))
-    else:
-        ceiling_run = Run(None, None, "the clairvoyant search plans in layouts only (crowd+env)")
-    ceiling = Method("ceiling", "", False, (ceiling_run,), "clairvoyant")
+    ceiling = Method("ceiling", "", False, (Run(None, MethodSpec("clairvoyant")),), "clairvoyant")
     if setting in ("crowd", "dataset"):
         # the recordings are open space: the crowd models, not retrained on them (paper Table 2)
         hero = (Method("HERO", "l", True, _hero_runs("crowd", "hero-l-crowd", runs_dir)),)

@@ -115,7 +115,7 @@ class SearchInputs(NamedTuple):
     peds: np.ndarray
     """``(T + 1, N, 2)`` the pedestrians from now to the step limit."""
     active: np.ndarray
-    """``(N,)`` bool."""
+    """``(T + 1, N)`` bool, the pedestrians present at each step."""
     ped_r: np.ndarray
     """``(N,)`` pedestrian radii."""
     robot_r: float
@@ -135,6 +135,9 @@ class SearchInputs(NamedTuple):
     field_res: float
     reach_m: float
     """The farthest one step goes (``v_pref dt``)."""
+    field_slack: float
+    """How much the goal field may overestimate the true distance (:data:`GEODESIC_SLACK` on
+    the grid's geodesic, 1 for the straight line of open space)."""
     dedup_m: float
     sample_m: float
     max_states: int
@@ -144,7 +147,8 @@ class SearchInputs(NamedTuple):
 def _step_code(par, lat, lx0, ly0, lstep, segs, ped_r, active, goal, r_robot, sample_m, t, q0,
                q1, p0x, p0y, p1x, p1y):  # fmt: skip
     """The env's outcome code of the step ``p0 -> p1`` from the search's step ``t``, the
-    pedestrians moving from ``q0`` to ``q1`` (the arrays of :class:`SearchInputs` as locals:
+    pedestrians moving from ``q0`` to ``q1`` (those present after the step, as the env's step
+    sweeps them; the arrays of :class:`SearchInputs` as locals:
     reading them from the tuple inside this innermost loop costs a reference count each)."""
     length = math.sqrt((p1x - p0x) ** 2 + (p1y - p0y) ** 2)
     ns = max(1, int(math.ceil(length / sample_m)))
@@ -161,7 +165,9 @@ def _step_code(par, lat, lx0, ly0, lstep, segs, ped_r, active, goal, r_robot, sa
     slack = half_diag + 0.5 * length / ns
     if lowest - slack <= r_robot:
         d_obst, _ = sweep_segments(p0x, p0y, p1x, p1y, r_robot, segs, 0, segs.shape[0])
-    d_min, hit, _ = sweep_pedestrians(p0x, p0y, p1x, p1y, r_robot + MARGIN_M, q0, q1, ped_r, active)
+    d_min, hit, _ = sweep_pedestrians(
+        p0x, p0y, p1x, p1y, r_robot + MARGIN_M, q0, q1, ped_r, active[t + 1]
+    )
     d_goal = math.sqrt((p1x - goal[0]) ** 2 + (p1y - goal[1]) ** 2) + MARGIN_M
     code, _ = step_outcome(par, t + 1, hit, d_obst, d_goal, d_min)
     return code
@@ -244,7 +250,7 @@ def _search(inp):
                 if fr < 0 or fc < 0 or fr >= field.shape[0] or fc >= field.shape[1]:
                     continue
                 dg = field[fr, fc]
-                if not dg <= GEODESIC_SLACK * (left * reach_m + goal_tol) + 2 * f_res:
+                if not dg <= inp.field_slack * (left * reach_m + goal_tol) + 2 * f_res:
                     continue
                 cr = int((p1y - gy0) / dedup)
                 cc = int((p1x - gx0) / dedup)
@@ -315,40 +321,78 @@ def search_inputs(
     max_states: int = 2_000_000,
 ) -> SearchInputs:
     """Everything the search of env ``e``'s episode needs; ``peds (T + 1, N, 2)`` and ``active
-    (N,)``: its crowd from now to the step limit (:func:`pedestrian_futures`)."""
+    (T + 1, N)``: its crowd from now to the step limit (:func:`pedestrian_futures`). In open
+    space (``crowd``, ``dataset``) there is no segment, the lattice is a constant clearance and
+    the goal field the straight-line distance, over the square the step limit can reach."""
     cfg = sim.cfg
     if cfg.robot.kinematics != "holonomic":
         raise ValueError("clairvoyant search: robot.kinematics must be 'holonomic'")
+    if active.ndim == 1:  # one mask for every step (a generated crowd)
+        active = np.broadcast_to(active, peds.shape[:2])
     li = int(state.layout[e])
-    if li < 0:
-        raise ValueError("clairvoyant search: the episode has no layout (crowd+env only)")
     cache = cache or LatticeCache()
-    lay = sim.layout(li)
-    lat, lx0, ly0, segs = cache.lattice(sim, li)
-    field = goal_distance_field(lay, state.robot_goal[e], cfg.robot.radius_m)
+    reach = float(cfg.robot.v_pref * cfg.dt_s)
+    slack = GEODESIC_SLACK
+    if li < 0:
+        lat, lx0, ly0, segs, lstep, field, origin, res = _open_space(
+            state.robot_pos[e], state.robot_goal[e], reach * (peds.shape[0] - 1)
+        )
+        slack, dedup_m = 1.0, max(dedup_m, OPEN_DEDUP_M)
+    else:
+        lay = sim.layout(li)
+        lat, lx0, ly0, segs = cache.lattice(sim, li)
+        lstep = cache.lattice_m
+        field = goal_distance_field(lay, state.robot_goal[e], cfg.robot.radius_m)
+        origin, res = lay.origin_m, lay.resolution_m
     return SearchInputs(
         par=kernel_params(cfg),
         start=state.robot_pos[e].astype(np.float64),
         goal=state.robot_goal[e].astype(np.float64),
         peds=np.ascontiguousarray(peds, dtype=np.float64),
-        active=active.astype(np.bool_),
+        active=np.ascontiguousarray(active, dtype=np.bool_),
         ped_r=np.full(peds.shape[1], cfg.crowd.radius_m),
         robot_r=float(cfg.robot.radius_m),
         table=action_table(cfg.robot.v_pref, "holonomic"),
         lattice=lat,
         lattice_x0=float(lx0),
         lattice_y0=float(ly0),
-        lattice_step=float(cache.lattice_m),
+        lattice_step=float(lstep),
         segs=segs,
         field=np.ascontiguousarray(field, dtype=np.float64),
-        field_x0=float(lay.origin_m[0]),
-        field_y0=float(lay.origin_m[1]),
-        field_res=float(lay.resolution_m),
-        reach_m=float(cfg.robot.v_pref * cfg.dt_s),
+        field_x0=float(origin[0]),
+        field_y0=float(origin[1]),
+        field_res=float(res),
+        reach_m=reach,
+        field_slack=float(slack),
         dedup_m=float(dedup_m),
         sample_m=float(sample_m),
         max_states=int(max_states),
     )
+
+
+OPEN_FIELD_M = 0.05
+"""Cell of the straight-line goal field in open space."""
+OPEN_DEDUP_M = 0.1
+"""In open space one robot position is kept per cell of this side and step: no wall bounds
+the reachable area there, and at :data:`DEDUP_M` a 50-step episode keeps ~10^5 positions a
+step (docs/decisions.md "Benchmark tables")."""
+
+
+def _open_space(start: np.ndarray, goal: np.ndarray, reach_m: float):
+    """Search inputs of open space around ``start`` and ``goal``: a 1 m lattice of a
+    clearance no step meets, no segment, and the straight-line goal distance on a grid that
+    covers every position within ``reach_m`` (what the step limit allows) of the start."""
+    x0 = min(start[0], goal[0]) - reach_m - 1.0
+    y0 = min(start[1], goal[1]) - reach_m - 1.0
+    side_x = abs(start[0] - goal[0]) + 2 * reach_m + 2.0
+    side_y = abs(start[1] - goal[1]) + 2 * reach_m + 2.0
+    lat = np.full((int(side_y) + 2, int(side_x) + 2), 1e9)
+    w = int(math.ceil(side_x / OPEN_FIELD_M))
+    h = int(math.ceil(side_y / OPEN_FIELD_M))
+    cx = x0 + (np.arange(w) + 0.5) * OPEN_FIELD_M
+    cy = y0 + (np.arange(h) + 0.5) * OPEN_FIELD_M
+    field = np.hypot(cx[None, :] - goal[0], cy[:, None] - goal[1])
+    return lat, x0, y0, np.zeros((0, 4)), 1.0, field, (x0, y0), OPEN_FIELD_M
 
 
 def search(inputs: SearchInputs) -> Plan:
@@ -399,7 +443,9 @@ class ClairvoyantExpert:
         steps = sim.cfg.max_steps - state.t[:k]
         peds, active = pedestrian_futures(sim, state, gens, int(steps.max()))
         inputs = [
-            search_inputs(sim, state, e, peds[e, : steps[e] + 1], active[e], cache=self._cache)
+            search_inputs(
+                sim, state, e, peds[e, : steps[e] + 1], active[e, : steps[e] + 1], cache=self._cache
+            )  # fmt: skip
             for e in range(k)
         ]
         if self.threads > 1:

@@ -657,14 +657,17 @@ def pedestrian_futures(
     sim: Simulator, state: WorldState, rngs: Sequence[np.random.Generator], steps: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """``(E, steps + 1, N, 2)`` positions of every env's pedestrians from now on and their
-    ``(E, N)`` active mask, from one rollout of copies of the state and of the envs' generators
-    (``rngs``, one per env) with the robot standing still: the pedestrians do not see the robot,
-    so its motion does not change theirs."""
+    ``(E, steps + 1, N)`` active masks (constant in the generated crowds; in the ``dataset``
+    replay pedestrians enter and leave), from one rollout of copies of the state and of the
+    envs' generators (``rngs``, one per env) with the robot standing still: the pedestrians do
+    not see the robot, so its motion does not change theirs."""
     st = state.copy()
     gens = [copy.deepcopy(g) for g in rngs]
     out = [st.ped_pos.copy()]
+    act = [st.ped_active.copy()]
     still = np.zeros((st.n_env, 2))
     for _ in range(steps):
         sim.step(st, still, gens, inplace=True)
         out.append(st.ped_pos.copy())
-    return np.stack(out, axis=1), st.ped_active.copy()
+        act.append(st.ped_active.copy())
+    return np.stack(out, axis=1), np.stack(act, axis=1)
