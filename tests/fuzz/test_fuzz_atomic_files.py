@@ -51,18 +51,37 @@ def test_a_mode_other_than_w_or_wb_is_refused_before_any_file(mode, tmp_path):
     assert _left(tmp_path) == []
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=OSError,
-    reason="bug left (heronav/common/files.py, not a file listed for fixes): when open() fails "
-    "after taking the descriptor, os.close(fd) raises EBADF, which hides the error and skips "
-    "removing the temporary file",
+@pytest.mark.parametrize(
+    ("kw", "error"),
+    [
+        ({"encoding": "no-such-codec"}, LookupError),  # fails after open() made the file
+        ({"errors": 3}, TypeError),
+        ({"newline": "x"}, ValueError),
+        ({"buffering": "big"}, TypeError),  # fails before open() makes the file
+    ],
 )
-def test_a_bad_open_argument_leaves_no_temporary_file(tmp_path):
-    with pytest.raises(LookupError):  # an unknown encoding
-        with atomic_file(tmp_path / "out.txt", "w", encoding="no-such-codec"):
+def test_a_bad_open_argument_raises_its_own_error_and_leaves_no_file(kw, error, tmp_path):
+    (tmp_path / "out.txt").write_text("old\n")
+    with pytest.raises(error) as err:
+        with atomic_file(tmp_path / "out.txt", "w", **kw):
             pass
-    assert _left(tmp_path) == []
+    assert not (isinstance(err.value, OSError) and err.value.errno is not None), err.value
+    assert _left(tmp_path) == ["out.txt"] and (tmp_path / "out.txt").read_text() == "old\n"
+    with atomic_file(tmp_path / "out.txt", "w") as f:  # the file is still writable
+        f.write("new\n")
+    assert _left(tmp_path) == ["out.txt"] and (tmp_path / "out.txt").read_text() == "new\n"
+
+
+def test_a_new_file_has_the_permissions_of_the_umask(tmp_path):
+    import os
+
+    old = os.umask(0o022)
+    try:
+        with atomic_file(tmp_path / "out.bin") as f:
+            f.write(b"x")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "out.bin").stat().st_mode & 0o777 == 0o644
 
 
 def test_text_that_cannot_be_encoded_leaves_the_old_file(tmp_path):

@@ -10,7 +10,6 @@ import pytest
 import torch
 
 from heronav.common.checkpoints import load_torch, save_torch
-from heronav.common.config import ConfigError
 from heronav.common.errors import FileFormatError, is_expected
 from heronav.policies.graph_checkpoint import load_graph_checkpoint
 from heronav.policies.lookahead import load_checkpoint
@@ -110,67 +109,95 @@ def test_missing_files_are_named(tmp_path):
             LOADERS[loader](path)
     with pytest.raises(FileNotFoundError, match=r": no such file$"):
         load_torch(tmp_path)  # a folder is not a file either
-    with pytest.raises(ValueError, match=r"none\.pt"):
+    with pytest.raises(FileNotFoundError, match=r"none\.pt: no such file \(predictor weights\)"):
         LOADERS["predictor"](path)
+    (tmp_path / "dir.pt").mkdir()
+    with pytest.raises(FileNotFoundError, match=r"dir\.pt: no such file"):
+        Predictor.load(str(tmp_path / "dir.pt"))
+    with pytest.raises(ValueError, match="unknown weights 'zara3'"):
+        Predictor.load("zara3")  # a name, not a path
 
 
-KNOWN_BUGS = (
-    "bug left (heronav/policies/hero_checkpoint.py, predict/train.py, predict/predictor.py, not "
-    "loader files listed for fixes): "
-)
+@pytest.fixture(scope="session")
+def graph_file(tmp_path_factory) -> Path:
+    """A fresh RGL checkpoint (untrained; the loader checks the same things)."""
+    from heronav.policies.graph_checkpoint import save_graph_checkpoint
+    from heronav.policies.graph_policy import GraphConfig, GraphModel
+    from heronav.sim import EnvConfig
 
-
-def _bug(raises: type[BaseException], what: str) -> pytest.MarkDecorator:
-    return pytest.mark.xfail(strict=True, raises=raises, reason=KNOWN_BUGS + what)
+    path = tmp_path_factory.mktemp("graph") / "rgl.pt"
+    save_graph_checkpoint(
+        path, GraphModel(GraphConfig(method="rgl"), EnvConfig(), 126), EnvConfig()
+    )
+    return path
 
 
 def _cut_tensors(sd: dict) -> dict:
     return {k: v[:1] if v.ndim else v for k, v in sd.items()}
 
 
-# (loader, the shipped file it reads, a change of the payload: key -> value, KeyError: delete)
-BAD_PAYLOADS = [
-    pytest.param("hero", "hero", {"env": {"dt_s": "x"}}, id="hero_bad_env"),
-    pytest.param("hero", "hero", {"hero": [1]}, id="hero_section_list"),
-    pytest.param(
-        "hero", "hero", {"hero": KeyError}, id="hero_section_missing", marks=_bug(KeyError, "")
-    ),
-    pytest.param(
-        "hero", "hero", {"state_dict": [1]}, id="hero_state_dict_list", marks=_bug(TypeError, "")
-    ),
-    pytest.param(
-        "hero",
-        "hero",
-        {"state_dict": _cut_tensors},
-        id="hero_tensor_shapes",
-        marks=_bug(RuntimeError, "torch's load_state_dict error"),
-    ),
-    pytest.param("predictor", "predictor", {"config": {"x": 1}}, id="pred_bad_config"),
-    pytest.param(
-        "predictor",
-        "predictor",
-        {"state_dict": {}},
-        id="pred_empty_state_dict",
-        marks=_bug(RuntimeError, "torch's load_state_dict error"),
-    ),
-    pytest.param(
-        "predictor", "predictor", {"meta": [1]}, id="pred_meta_list", marks=_bug(TypeError, "")
-    ),
-    pytest.param(
-        "predictor",
-        "predictor",
-        {"meta": {"dt_s": "fast"}},
-        id="pred_meta_dt_word",
-        marks=_bug(AssertionError, "float('fast') without the file"),
-    ),
+def _first_missing(sd: dict) -> dict:
+    return dict(list(sd.items())[1:])
+
+
+def _one_more(sd: dict) -> dict:
+    return {**sd, "extra.weight": torch.zeros(2)}
+
+
+def _a_list_value(sd: dict) -> dict:
+    return {**sd, next(iter(sd)): [0.0]}
+
+
+def _complex(sd: dict) -> dict:
+    return {k: v.to(torch.complex64) if v.is_floating_point() else v for k, v in sd.items()}
+
+
+# (shipped or made file, a change of the payload: key -> value, KeyError: delete, a function:
+# of the old value; words the message must hold after the file name)
+CHANGES = {
+    "bad_env": ({"env": {"dt_s": "x"}}, ["the 'env' section: EnvConfig.dt_s"]),
+    "env_missing": ({"env": KeyError}, ["lacks its 'env' section", "EnvConfig"]),
+    "env_none": ({"env": None}, ["'env' section is a NoneType", "mapping of EnvConfig"]),
+    "state_dict_missing": ({"state_dict": KeyError}, ["lacks", "'state_dict'"]),
+    "state_dict_list": ({"state_dict": [1]}, ["state_dict is a list", "expected a mapping"]),
+    "state_dict_tensor": ({"state_dict": torch.zeros(3)}, ["state_dict is a Tensor"]),
+    "state_dict_empty": ({"state_dict": {}}, ["does not fit", "missing", "expected the"]),
+    "tensor_shapes": ({"state_dict": _cut_tensors}, ["of the wrong shape or type", " for ("]),
+    "tensor_missing": ({"state_dict": _first_missing}, ["tensors 1 missing ("]),
+    "tensor_unexpected": ({"state_dict": _one_more}, ["1 unexpected (extra.weight)"]),
+    "tensor_is_list": ({"state_dict": _a_list_value}, ["is a list"]),
+    "tensor_complex": ({"state_dict": _complex}, ["torch.complex64 for torch.float32"]),
+}
+SECTION = {"hero": "hero", "graph": "graph", "predictor": "config"}
+CASES = [
+    pytest.param(loader, case, id=f"{loader}-{case}")
+    for loader in ("hero", "graph", "predictor")
+    for case in CHANGES
+    if not (loader == "predictor" and "env" in CHANGES[case][0])  # no env in its payload
+] + [
+    pytest.param(loader, case, id=f"{loader}-{case}")
+    for loader in ("hero", "graph", "predictor")
+    for case in ("section_missing", "section_list", "section_bad_key")
 ]
+SECTION_CHANGES = {
+    "section_missing": (KeyError, ["lacks", "'{key}'"]),
+    "section_list": ([1], ["the '{key}' section is a list", "expected a mapping of"]),
+    "section_bad_key": ({"no_such_key": 1}, ["the '{key}' section: ", "unknown key", "no_such"]),
+}
+PREDICTOR_META = {
+    "meta_list": ([1], "meta is a list, expected a mapping"),
+    "meta_str": ("sim", "meta is a str, expected a mapping"),
+    "dt_word": ({"dt_s": "fast"}, "meta.dt_s is 'fast', expected the model's time step"),
+    "dt_nan": ({"dt_s": float("nan")}, "meta.dt_s is nan"),
+    "dt_zero": ({"dt_s": 0.0}, "meta.dt_s is 0.0"),
+    "dt_negative": ({"dt_s": -0.4}, "meta.dt_s is -0.4"),
+    "dt_inf": ({"dt_s": float("inf")}, "meta.dt_s is inf"),
+    "dt_bool": ({"dt_s": True}, "meta.dt_s is True"),
+    "dt_tensor": ({"dt_s": torch.tensor(0.25)}, "meta.dt_s is tensor(0.2500)"),
+}
 
 
-@pytest.mark.parametrize(("loader", "source", "change"), BAD_PAYLOADS)
-def test_a_readable_checkpoint_with_bad_contents_is_a_value_error_naming_it(
-    loader, source, change, hero_file, predictor_file, tmp_path
-):
-    payload = torch.load(hero_file if source == "hero" else predictor_file, weights_only=True)
+def _spoiled(payload: dict, change: dict, tmp_path: Path) -> Path:
     for k, v in change.items():
         if v is KeyError:
             del payload[k]
@@ -178,8 +205,53 @@ def test_a_readable_checkpoint_with_bad_contents_is_a_value_error_naming_it(
             payload[k] = v(payload[k]) if callable(v) else v
     path = tmp_path / "bad.pt"
     save_torch(payload, path)
-    with pytest.raises(ValueError) as err:
-        LOADERS[loader](path)
-    assert is_expected(err.value)
-    # the file, or (a config section of the payload) the config class and key
-    assert str(path) in str(err.value) or isinstance(err.value, ConfigError), str(err.value)
+    return path
+
+
+def _payload(loader: str, hero_file: Path, graph_file: Path, predictor_file: Path) -> dict:
+    source = {"hero": hero_file, "graph": graph_file, "predictor": predictor_file}[loader]
+    return torch.load(source, weights_only=True)
+
+
+@pytest.mark.parametrize(("loader", "case"), CASES)
+def test_a_readable_checkpoint_with_bad_contents_is_a_file_format_error_naming_it(
+    loader, case, hero_file, graph_file, predictor_file, tmp_path
+):
+    payload = _payload(loader, hero_file, graph_file, predictor_file)
+    if case in SECTION_CHANGES:
+        value, words = SECTION_CHANGES[case]
+        change = {SECTION[loader]: value}
+        words = [w.format(key=SECTION[loader]) for w in words]
+    else:
+        change, words = CHANGES[case]
+    path = _spoiled(payload, change, tmp_path)
+    msg = _refused(loader, path)
+    assert msg.startswith(f"{path}: "), msg
+    for w in words:
+        assert w in msg, (w, msg)
+    assert len(msg) < 600, msg
+
+
+@pytest.mark.parametrize("case", sorted(PREDICTOR_META))
+def test_bad_predictor_meta_is_a_file_format_error_naming_it(case, predictor_file, tmp_path):
+    value, words = PREDICTOR_META[case]
+    path = _spoiled(torch.load(predictor_file, weights_only=True), {"meta": value}, tmp_path)
+    msg = _refused("predictor", path)
+    assert msg.startswith(f"{path}: ") and words in msg, msg
+
+
+def test_predictor_weights_without_meta_take_the_eth_ucy_step(predictor_file, tmp_path):
+    path = _spoiled(torch.load(predictor_file, weights_only=True), {"meta": KeyError}, tmp_path)
+    assert Predictor.load(str(path)).dt_s == 0.4
+    path = _spoiled(torch.load(predictor_file, weights_only=True), {"meta": {}}, tmp_path)
+    assert Predictor.load(str(path)).dt_s == 0.4
+
+
+@pytest.mark.parametrize("loader", ["hero", "graph", "predictor"])
+def test_the_files_the_cases_spoil_load(loader, hero_file, graph_file, predictor_file, tmp_path):
+    path = _spoiled(_payload(loader, hero_file, graph_file, predictor_file), {}, tmp_path)
+    if loader == "predictor":
+        assert Predictor.load(str(path)).dt_s == 0.25
+    else:
+        model, env_cfg, _ = LOADERS[loader](path)
+        assert sum(p.numel() for p in model.parameters()) > 0 and env_cfg.dt_s > 0

@@ -78,14 +78,35 @@ def test_the_plan_the_cases_spoil_loads_with_windows_line_ends(r2v_plan, tmp_pat
     assert lay.free_area_m2 > 2.0  # two rooms of about 1.2 x 3.2 m at 25 px/m
 
 
-@pytest.mark.xfail(
-    raises=MemoryError,
-    strict=True,
-    reason="bug left (heronav/layouts/r2v.py, not a parser file): a plan of 1e7 px at 50 px/m "
-    "asks for a grid of terabytes; the loader has no size limit naming the file",
+@pytest.mark.parametrize(
+    ("lines", "px_per_m"),
+    [
+        ("0\t0\t1e7\t0\twall\t1\t1\n0\t0\t0\t1e7\twall\t1\t1\n", 50.0),  # 200 km
+        ("0\t0\t100\t0\twall\t1\t1\n0\t0\t0\t100\twall\t1\t1\n", 0.4),  # a bad scale
+        ("0\t0\t1\t0\twall\t1\t1\n5e4\t0\t5e4\t1\twall\t1\t1\n", 200.0),  # a stray wall
+    ],
+    ids=["huge_plan", "tiny_scale", "far_wall"],
 )
-def test_a_plan_of_huge_extent_is_refused_naming_the_file(tmp_path):
+def test_a_plan_of_huge_extent_is_refused_naming_the_file(lines, px_per_m, tmp_path):
+    """The walls may span MAX_EXTENT_M a side (the shipped plans: 16 m at most); past it the
+    plan is refused before a grid is made (200 km at 5 cm would be terabytes)."""
+    from heronav.layouts.r2v import MAX_EXTENT_M
+
     path = tmp_path / "huge.txt"
-    path.write_text("0\t0\t1e7\t0\twall\t1\t1\n0\t0\t0\t1e7\twall\t1\t1\n1\t1\t2\t1\tdoor\t1\t1\n")
-    with pytest.raises(ValueError, match="huge.txt"):
-        load_r2v_file(path, px_per_m=50.0, furnish=False)
+    path.write_text(lines + "1\t1\t2\t1\tdoor\t1\t1\n")
+    with pytest.raises(ValueError) as err:
+        load_r2v_file(path, px_per_m=px_per_m, furnish=False)
+    msg = str(err.value)
+    assert type(err.value) is ValueError and msg.startswith(f"{path}: the walls span "), msg
+    assert f"at {px_per_m:g} px/m, expected at most {MAX_EXTENT_M} m a side" in msg, msg
+
+
+def test_a_plan_at_the_extent_limit_loads_and_one_past_it_is_refused(r2v_plan, tmp_path):
+    from heronav.layouts.r2v import MAX_EXTENT_M
+
+    path = tmp_path / "plan.txt"
+    path.write_text(r2v_plan)  # walls 100 px a side
+    lay = load_r2v_file(path, px_per_m=100 / MAX_EXTENT_M, furnish=False)
+    assert lay.free_area_m2 > 0.9 * MAX_EXTENT_M**2
+    with pytest.raises(ValueError, match=r"the walls span 200\.01 x 200\.01 m at 0\.499975 px/m"):
+        load_r2v_file(path, px_per_m=100 / 200.01, furnish=False)

@@ -114,43 +114,79 @@ def test_a_non_positive_resolution_is_named(resolution, tmp_path):
         load_semantic_map(path, resolution)
 
 
-KNOWN_BUGS = "bug left (heronav/layouts/semantic_maps.py, not a loader file listed for fixes): "
-
-
-@pytest.mark.xfail(strict=True, raises=EOFError, reason=KNOWN_BUGS + "np.load's EOFError")
 def test_an_empty_file_names_itself(tmp_path):
     path = tmp_path / "empty.npy"
     path.write_bytes(b"")
-    with pytest.raises(ValueError, match=r"empty\.npy"):
+    with pytest.raises(ValueError) as err:
         load_semantic_map(path, 0.05)
+    assert str(err.value) == f"{path}: cannot read a numpy .npy array (empty file)"
 
 
-@pytest.mark.xfail(strict=True, raises=TypeError, reason=KNOWN_BUGS + "a > 0 on strings")
-def test_a_one_hot_map_of_strings_names_the_dtype(tmp_path):
+@pytest.mark.parametrize(
+    "array",
+    [
+        np.full((NUM_CATEGORIES, 3, 3), "x"),
+        np.full((NUM_CATEGORIES, 3, 3), b"1"),
+        np.ones((NUM_CATEGORIES, 3, 3), np.complex64),
+        np.full((NUM_CATEGORIES, 3, 3), np.datetime64("2024-01-01")),
+    ],
+    ids=["str", "bytes", "complex", "datetime"],
+)
+def test_a_one_hot_map_of_non_numbers_names_the_dtype(array, tmp_path):
     path = tmp_path / "strings.npy"
-    np.save(path, np.full((NUM_CATEGORIES, 3, 3), "x"))
-    with pytest.raises(ValueError, match=r"strings\.npy"):
+    np.save(path, array)
+    with pytest.raises(ValueError) as err:
         load_semantic_map(path, 0.05)
+    msg = str(err.value)
+    assert type(err.value) is ValueError and msg.startswith(f"{path}: "), msg
+    assert "C x H x W map must hold real numbers" in msg and str(array.dtype) in msg, msg
 
 
-def _bug(raises: type[BaseException], what: str) -> pytest.MarkDecorator:
-    return pytest.mark.xfail(strict=True, raises=raises, reason=KNOWN_BUGS + what)
+@pytest.mark.parametrize("dtype", [np.bool_, np.uint8, np.int32, np.float16, np.float64])
+def test_a_one_hot_map_of_any_real_dtype_loads(dtype):
+    from heronav.layouts.semantic_maps import semantic_to_layout
+
+    onehot = (_room()[None] == np.arange(NUM_CATEGORIES)[:, None, None]).astype(dtype)
+    lay = semantic_to_layout(onehot, 0.05)
+    assert lay.free_area_m2 == pytest.approx(6 * 8 * 0.0025)
 
 
 @pytest.mark.parametrize(
     "resolution",
-    [
-        pytest.param(float("nan"), marks=_bug(pytest.fail.Exception, "NaN is accepted")),
-        pytest.param(float("inf"), marks=_bug(OverflowError, "inf overflows in the resize")),
-        pytest.param("0.05", marks=_bug(TypeError, "a string is compared with 0")),
-    ],
-)
+    [float("nan"), float("inf"), -float("inf"), np.float32("nan"), "0.05", b"0.05", True, [0.05],
+     1j],
+)  # fmt: skip
 def test_a_non_finite_or_non_numeric_resolution_is_named(resolution, tmp_path):
     path = tmp_path / "room.npy"
     np.save(path, _room())
-    try:
+    with pytest.raises(ValueError) as err:
         load_semantic_map(path, resolution)
-    except ValueError as err:
-        assert "resolution_m" in str(err)
-        return
-    pytest.fail(f"resolution_m={resolution!r} was accepted")
+    msg = str(err.value)
+    assert msg.startswith(f"{path}: resolution_m must be positive, got {resolution!r}"), msg
+    assert "expected a finite number" in msg and "\n" not in msg, msg
+
+
+@pytest.mark.parametrize("resolution", [0.05, 0.025, 0.1, np.float32(0.05), 1])
+def test_a_real_resolution_of_any_type_loads(resolution, tmp_path):
+    path = tmp_path / "room.npy"
+    np.save(path, _room())
+    lay = load_semantic_map(path, resolution)
+    assert lay.free_area_m2 > 0 and lay.metadata["input_resolution_m"] == float(resolution)
+
+
+@pytest.mark.parametrize(
+    ("shape", "resolution"), [((8, 10), 1e6), ((8, 10), 1e300), ((5000, 1), 0.05)]
+)
+def test_a_map_of_huge_extent_is_refused_naming_the_file(shape, resolution, tmp_path):
+    """A map of more than MAX_EXTENT_M a side is refused before any resampling (a resolution
+    of 1e6 m would otherwise ask for a grid of terabytes)."""
+    from heronav.layouts.semantic_maps import MAX_EXTENT_M
+
+    path = tmp_path / "huge.npy"
+    a = np.full(shape, FLOOR, np.int64)
+    np.save(path, a)
+    with pytest.raises(ValueError) as err:
+        load_semantic_map(path, resolution)
+    msg = str(err.value)
+    assert msg.startswith(f"{path}: the map spans "), msg
+    assert f"expected at most {MAX_EXTENT_M} m a side" in msg and "\n" not in msg, msg

@@ -32,13 +32,23 @@ def atomic_file(path: str | Path, mode: str = "wb", **open_kw: Any) -> Iterator[
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
-    # os.open with mode 0o666 keeps the umask's permissions (mkstemp would make the file 0600)
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    created = False
+
+    def create(name: str, flags: int) -> int:
+        # O_EXCL: never an existing file; mode 0o666 keeps the umask's permissions (mkstemp
+        # would make the file 0600)
+        nonlocal created
+        fd = os.open(name, flags | os.O_EXCL, 0o666)
+        created = True
+        return fd
+
     try:
-        f = open(fd, mode, **open_kw)  # noqa: SIM115 - closed below, before the replace
+        # open() owns the descriptor: where it fails after creating the file (an unknown
+        # encoding, a bad argument) it has closed it already, and the error is the caller's
+        f = open(tmp, mode, opener=create, **open_kw)  # noqa: SIM115 - closed below
     except BaseException:
-        os.close(fd)
-        tmp.unlink(missing_ok=True)
+        if created:
+            tmp.unlink(missing_ok=True)
         raise
     try:
         with f:

@@ -14,14 +14,30 @@ from heronav.crowd.kernel import (
 from heronav.crowd.obstacles import ObstacleSet
 from heronav.crowd.orca import (
     ObstacleBatch,
+    _agent_shapes,
     _check_params,
     _env_layout,
     _resolve_obstacles,
     obstacle_range,
     params_array,
     prepare_agents,
+    real_array,
 )
 from heronav.crowd.params import OrcaParams
+
+
+def _per_agent(name: str, value, positions: tuple[int, ...]) -> np.ndarray:
+    """A number or an array of one value per agent (or per env and agent) broadcast to the
+    agents of ``positions`` (its shape), or a ValueError naming ``name``."""
+    arr = real_array(name, value)
+    shape = positions[:-1]
+    try:
+        return np.broadcast_to(arr, shape)
+    except ValueError:
+        raise ValueError(
+            f"{name}: expected a number or shape {shape} (one per agent of positions "
+            f"{positions}), got {arr.shape}"
+        ) from None
 
 
 class Crowd:
@@ -57,24 +73,22 @@ class Crowd:
         contact_slack_m: float = 1e-3,
     ) -> None:
         self.params = _check_params(params)
-        pos = np.asarray(positions, dtype=np.float64)
-        shape = pos.shape[:-1]
+        pos = real_array("positions", positions)
+        _agent_shapes(pos.shape, *(None,) * 7)  # positions first: the others' shapes follow
         vel = np.zeros(pos.shape) if velocities is None else velocities
         ag = prepare_agents(
             pos,
             vel,
             np.zeros(pos.shape),
-            np.broadcast_to(np.asarray(radii, dtype=np.float64), shape),
-            np.broadcast_to(np.asarray(max_speeds, dtype=np.float64), shape),
+            _per_agent("radii", radii, pos.shape),
+            _per_agent("max_speeds", max_speeds, pos.shape),
             responsibility,
             active,
             visible,
-            None
-            if pref_speeds is None
-            else np.broadcast_to(np.asarray(pref_speeds, dtype=np.float64), shape),
+            None if pref_speeds is None else _per_agent("pref_speeds", pref_speeds, pos.shape),
         )
         self._single = ag.single
-        g = np.asarray(goals, dtype=np.float64)
+        g = real_array("goals", goals)
         if g.shape != pos.shape or not np.all(np.isfinite(g)):
             raise ValueError(f"goals: expected finite values of shape {pos.shape}, got {g.shape}")
         # one array for the kernel: positions, velocities, goals, preferred and new velocities
@@ -194,7 +208,11 @@ class Crowd:
     def step(self, n_steps: int = 1) -> None:
         """Advance every env by ``n_steps`` time steps (one compiled call)."""
         if n_steps != self._n_steps:
-            if n_steps < 1:
-                raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+            if (
+                isinstance(n_steps, bool)
+                or not isinstance(n_steps, int | np.integer)
+                or n_steps < 1
+            ):
+                raise ValueError(f"n_steps: got {n_steps!r}, expected an integer >= 1")
             self._settings[3] = self._n_steps = int(n_steps)
         advance_packed(self._state, self._fbuf, self._ibuf, self._flags)

@@ -17,6 +17,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
+from numbers import Real
 
 import numpy as np
 from numba import njit, types
@@ -250,7 +251,11 @@ def _general_velocities(
     params_f = _DEFAULT_PARAMS_F if params is None else _call_params(params)
     plan = _plans.get(getattr(positions, "shape", None))
     if plan is None:
-        plan = _new_plan(np.shape(positions))
+        try:
+            shape = np.shape(positions)
+        except ValueError:  # a ragged sequence: the error names the argument
+            shape = real_array("positions", positions).shape
+        plan = _new_plan(shape)
     if obstacles is None:
         batch_obs = _OPEN
         env_layout = plan.zero_layout
@@ -328,11 +333,21 @@ def _settle(status, plan, agents, use_alpha, env_layout, params_f, batch_obs, ou
     raise RuntimeError("orca_velocities: the obstacle and work buffers did not settle")
 
 
+_AGENT_ARGS = (
+    "positions", "velocities", "pref_velocities", "radii", "max_speeds", "responsibility",
+    "active", "visible",
+)  # fmt: skip
+"""The names of :func:`orca_velocities`' agent arrays, in the order of its kernel."""
+
+
 def _converted(agents: tuple, use_alpha: bool) -> tuple:
     """:func:`orca_velocities`'s agent arrays copied into the kernel's array types, their
-    shapes checked (ValueError naming the first that does not fit)."""
-    floats = tuple(np.array(a, dtype=_F64, order="C") for a in agents[:6])
-    converted = floats + tuple(np.array(a, dtype=_BOOL, order="C") for a in agents[6:])
+    types (:func:`real_array`) and shapes checked (ValueError naming the first that does not
+    fit)."""
+    converted = tuple(
+        real_array(name, a, _F64 if k < 6 else _BOOL)
+        for k, (name, a) in enumerate(zip(_AGENT_ARGS, agents, strict=True))
+    )
     _raise_bad_agents(converted, use_alpha, _BAD_SHAPES)
     return converted
 
@@ -714,7 +729,16 @@ def obstacle_range(params: OrcaParams, max_speeds, radii) -> float:
 
 
 def params_array(params: OrcaParams, contact_slack_m: float = 1e-3) -> np.ndarray:
-    """``params_f`` of the kernels: neighbor_dist, tau, tau_o, dt, contact slack."""
+    """``params_f`` of the kernels: neighbor_dist, tau, tau_o, dt, contact slack (ValueError
+    unless a finite number >= 0)."""
+    if (
+        isinstance(contact_slack_m, bool)
+        or not isinstance(contact_slack_m, Real)
+        or not 0.0 <= contact_slack_m < math.inf
+    ):
+        raise ValueError(
+            f"contact_slack_m: got {contact_slack_m!r}, expected a finite number of metres >= 0"
+        )
     return np.array(
         [
             params.neighbor_dist,
@@ -770,19 +794,23 @@ def prepare_agents(
 ) -> Agents:
     """Validate and batch agent arrays; ``ValueError`` names the offending argument."""
     pos, vel, pref, rad, vmax = (
-        np.asarray(a, dtype=np.float64)
-        for a in (positions, velocities, pref_velocities, radii, max_speeds)
+        real_array(name, a)
+        for name, a in zip(
+            _AGENT_ARGS[:5],
+            (positions, velocities, pref_velocities, radii, max_speeds),
+            strict=True,
+        )
     )
-    alpha = None if responsibility is None else np.asarray(responsibility, dtype=np.float64)
-    act = None if active is None else np.asarray(active)
-    vis = None if visible is None else np.asarray(visible)
+    alpha = None if responsibility is None else real_array("responsibility", responsibility)
+    act = None if active is None else real_array("active", active, _BOOL)
+    vis = None if visible is None else real_array("visible", visible, _BOOL)
     single, n_env, n_agents = _agent_shapes(
         *(None if a is None else a.shape for a in (pos, vel, pref, rad, vmax, alpha, act, vis))
     )
     _check_values(pos, vel, pref, rad, vmax, alpha)
     pspeed = vmax
     if pref_speeds is not None:
-        pspeed = np.asarray(pref_speeds, dtype=np.float64)
+        pspeed = real_array("pref_speeds", pref_speeds)
         if pspeed.shape != rad.shape:
             raise ValueError(
                 f"pref_speeds: expected shape {rad.shape} (one per agent of positions "
@@ -807,6 +835,31 @@ def prepare_agents(
         np.zeros((1, 1, 1)) if alpha is None else batch(alpha, (n_agents,)),
         alpha is not None,
     )
+
+
+def real_array(name: str, value, dtype=_F64) -> np.ndarray:
+    """``value`` as a new C-contiguous array of ``dtype`` (float64, or bool for the masks).
+
+    Raises:
+        ValueError: naming ``name``, for a ragged sequence or an array of strings, complex
+            numbers (which numpy would cut to their real part, with a warning only) or other
+            values that are not real numbers.
+    """
+    try:
+        arr = np.asarray(value)
+    except ValueError:
+        raise ValueError(
+            f"{name}: expected an array of real numbers, got a ragged sequence (rows of "
+            "different lengths)"
+        ) from None
+    if arr.dtype.kind in "biuf":
+        return np.array(arr, dtype=dtype, order="C")
+    if arr.dtype.kind == "O":  # Python numbers (None is NaN, as numpy has it)
+        try:
+            return np.array(arr, dtype=dtype, order="C")
+        except (TypeError, ValueError):
+            pass
+    raise ValueError(f"{name}: expected real numbers, got an array of dtype {arr.dtype}")
 
 
 def _agent_shapes(

@@ -37,6 +37,10 @@ MAX_GAP_CLOSE_CELLS: int = 9
 """Largest closing kernel (cells) tried to seal gaps in an outer wall that floods rooms."""
 MIN_ROOM_M2: float = 0.5
 """Unlabelled enclosed spaces smaller than this are wall cavities (filled with wall)."""
+MAX_EXTENT_M: float = 200.0
+"""Largest side of a plan's walls in metres (pixels over ``px_per_m``); the shipped plans span
+at most 16 m, so a plan past this (a wrong scale, a corrupt coordinate) is refused rather than
+rasterised into a grid of gigabytes (as ``procthor.MAX_EXTENT_M``)."""
 
 ROOM_TYPES: dict[str, str] = {
     "bedroom": "Bedroom",
@@ -101,7 +105,8 @@ def plan_structure(prims: list[Primitive], px_per_m: float, where: str) -> PlanS
         The unfurnished structure.
 
     Raises:
-        ValueError: when no room label lies inside the walls.
+        ValueError: naming ``where``: ``px_per_m`` is not positive, the walls span more than
+            :data:`MAX_EXTENT_M` a side, or no room label lies inside the walls.
     """
     res = RESOLUTION_M
     if not px_per_m > 0:
@@ -115,6 +120,12 @@ def plan_structure(prims: list[Primitive], px_per_m: float, where: str) -> PlanS
     walls = [p for p in prims if p.category == "wall"]
     doors = [p for p in prims if p.category == "door"]
     pts = np.array([world(x, y) for p in walls for x, y in ((p.x0, p.y0), (p.x1, p.y1))])
+    span = pts.max(axis=0) - pts.min(axis=0)
+    if not np.all(span <= MAX_EXTENT_M):
+        raise ValueError(
+            f"{where}: the walls span {span[0]:.6g} x {span[1]:.6g} m at {px_per_m:g} px/m, "
+            f"expected at most {MAX_EXTENT_M} m a side"
+        )
     origin = np.floor((pts.min(axis=0) - MARGIN_M) / res) * res
     w, h = (int(v) for v in np.ceil((pts.max(axis=0) + MARGIN_M - origin) / res))
     shape = (h, w)

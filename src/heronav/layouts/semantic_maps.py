@@ -6,12 +6,15 @@ channel per category. ``categories`` names the input ids/channels (our names or 
 aliases, ``categories.ALIASES``); by default they are ours. Row 0 is the lowest y (our grid
 convention). Multi-hot cells take the obstacle channel with the highest id; cells with no
 channel are outside the map (wall). Other resolutions are resampled to 5 cm (nearest when
-coarser, any-coverage per channel when finer).
+coarser, any-coverage per channel when finer). A map of more than ``MAX_EXTENT_M`` a side is
+refused.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from numbers import Real
 from pathlib import Path
 
 import cv2
@@ -19,6 +22,10 @@ import numpy as np
 
 from heronav.layouts.categories import FLOOR, NUM_CATEGORIES, TRAVERSABLE, WALL, category_id
 from heronav.layouts.layout import RESOLUTION_M, Layout, build_layout
+
+MAX_EXTENT_M: float = 200.0
+"""Largest side of a map in metres (cells times ``resolution_m``); a map past it is refused
+rather than resampled into a grid of gigabytes (as ``procthor.MAX_EXTENT_M``)."""
 
 
 def semantic_to_layout(
@@ -33,11 +40,18 @@ def semantic_to_layout(
     """Convert an id map or a one-hot map to a layout (module docstring).
 
     Raises:
-        ValueError: naming ``where`` and the problem (shape, dtype, ids, resolution).
+        ValueError: naming ``where`` and the problem (shape, dtype, ids, resolution, extent).
     """
     a = np.asarray(array)
-    if not resolution_m or resolution_m <= 0:
-        raise ValueError(f"{where}: resolution_m must be positive, got {resolution_m}")
+    if (
+        isinstance(resolution_m, bool)
+        or not isinstance(resolution_m, Real)
+        or not 0.0 < resolution_m < math.inf
+    ):
+        raise ValueError(
+            f"{where}: resolution_m must be positive, got {resolution_m!r}, expected a finite "
+            "number of metres per cell > 0"
+        )
     n_in = len(categories) if categories is not None else NUM_CATEGORIES
     lut = np.array(
         [category_id(c) for c in categories] if categories is not None else range(NUM_CATEGORIES),
@@ -57,10 +71,22 @@ def semantic_to_layout(
                 f"{where}: a C x H x W map needs C = {n_in} channels (one per category), "
                 f"got {a.shape[0]}"
             )
+        if a.dtype.kind not in "biuf":  # strings, complex, objects, dates: no "> 0"
+            raise ValueError(
+                f"{where}: a C x H x W map must hold real numbers (> 0 marks a category), "
+                f"got {a.dtype}"
+            )
         onehot = a > 0
     else:
         raise ValueError(
             f"{where}: expected an H x W id map or a C x H x W one-hot map, got shape {a.shape}"
+        )
+    h, w = a.shape[-2:]
+    res = float(resolution_m)
+    if max(h, w) * res > MAX_EXTENT_M:
+        raise ValueError(
+            f"{where}: the map spans {w * res:.6g} x {h * res:.6g} m ({w} x {h} cells of "
+            f"{res:g} m), expected at most {MAX_EXTENT_M} m a side"
         )
     # Our channels.
     ours = np.zeros((NUM_CATEGORIES, *onehot.shape[1:]), dtype=bool)
@@ -104,8 +130,9 @@ def load_semantic_map(
     path = Path(path)
     try:
         array = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as err:
-        raise ValueError(f"{path}: cannot read a numpy .npy array ({err})") from err
+    except (OSError, ValueError, EOFError) as err:  # EOFError: an empty file
+        why = "empty file" if isinstance(err, EOFError) else err
+        raise ValueError(f"{path}: cannot read a numpy .npy array ({why})") from err
     return semantic_to_layout(
         array,
         resolution_m,

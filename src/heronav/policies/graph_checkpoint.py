@@ -10,6 +10,7 @@ from heronav.common.checkpoints import load_torch, save_torch
 from heronav.common.errors import FileFormatError
 from heronav.policies.graph_policy import METHODS, GraphConfig, GraphModel
 from heronav.policies.hero_checkpoint import check_kind, shipped_file
+from heronav.predict.train import config_section, load_state
 from heronav.sim import EnvConfig, action_table
 
 FORMAT = "heronav.graph/1"
@@ -33,17 +34,29 @@ def save_graph_checkpoint(
 
 
 def load_graph_checkpoint(path: str | Path) -> tuple[GraphModel, EnvConfig, dict[str, Any]]:
-    """Read a checkpoint written by :func:`save_graph_checkpoint` (``weights_only=True``)."""
+    """Read a checkpoint written by :func:`save_graph_checkpoint` (``weights_only=True``).
+
+    Raises:
+        FileNotFoundError: ``path`` is not a file.
+        FileFormatError: (a ``ValueError``) naming the file: not a readable torch file, not a
+            graph baseline checkpoint, a config section missing or bad, or a ``state_dict``
+            that is not the tensors of the model those configs build.
+    """
     payload = load_torch(path)
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise FileFormatError(f"checkpoint: {path} is not a graph baseline checkpoint ({FORMAT})")
-    cfg = GraphConfig.from_dict(payload["graph"])
-    env_cfg = EnvConfig.from_dict(payload["env"])
+    cfg = config_section(payload, "graph", GraphConfig, path)
+    env_cfg = config_section(payload, "env", EnvConfig, path)
+    if "state_dict" not in payload:
+        raise FileFormatError(
+            f"{path}: the file lacks its 'state_dict', expected a mapping of parameter names "
+            "to tensors"
+        )
     rb = env_cfg.robot
     model = GraphModel(
         cfg, env_cfg, len(action_table(rb.v_pref, rb.kinematics, rb.rotation_max_rad))
     )
-    model.load_state_dict(payload["state_dict"])
+    load_state(model, payload["state_dict"], path)
     extra = {k: v for k, v in payload.items() if k not in ("graph", "env", "state_dict", "format")}
     return model, env_cfg, extra
 

@@ -9,6 +9,7 @@ from heronav.common.checkpoints import load_torch, save_torch
 from heronav.common.errors import FileFormatError
 from heronav.policies.hero_config import HeroConfig
 from heronav.policies.hero_model import HeroModel
+from heronav.predict.train import config_section, load_state
 from heronav.sim import EnvConfig
 
 
@@ -58,16 +59,28 @@ def shipped_file(name: str, what: str, kind: str) -> Path:
 
 
 def load_checkpoint(path: str | Path) -> tuple[HeroModel, EnvConfig, dict[str, Any]]:
-    """Read a checkpoint written by :func:`save_checkpoint` (``weights_only=True``)."""
+    """Read a checkpoint written by :func:`save_checkpoint` (``weights_only=True``).
+
+    Raises:
+        FileNotFoundError: ``path`` is not a file.
+        FileFormatError: (a ``ValueError``) naming the file: not a readable torch file, not a
+            HERO checkpoint, a config section missing or bad, or a ``state_dict`` that is not
+            the tensors of the model those configs build.
+    """
     payload = load_torch(path)
     if not isinstance(payload, dict) or payload.get("format") != "heronav.hero/1":
         raise FileFormatError(
             f"checkpoint: {path} is not a HERO checkpoint (format heronav.hero/1)"
         )
-    cfg = HeroConfig.from_dict(payload["hero"])
-    env_cfg = EnvConfig.from_dict(payload["env"])
+    cfg = config_section(payload, "hero", HeroConfig, path)
+    env_cfg = config_section(payload, "env", EnvConfig, path)
+    if "state_dict" not in payload:
+        raise FileFormatError(
+            f"{path}: the file lacks its 'state_dict', expected a mapping of parameter names "
+            "to tensors"
+        )
     model = HeroModel(cfg, env_cfg)
-    model.load_state_dict(payload["state_dict"])
+    load_state(model, payload["state_dict"], path)
     extra = {k: v for k, v in payload.items() if k not in ("hero", "env", "state_dict", "format")}
     return model, env_cfg, extra
 

@@ -6,13 +6,16 @@ the last ``obs_len`` positions of the N visible pedestrians; no velocities are n
 
 from __future__ import annotations
 
+import math
 import warnings
 from importlib import resources
+from numbers import Real
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from heronav.common.errors import FileFormatError
 from heronav.predict.gaussian import displacements_from_noise, to_positions
 from heronav.predict.model import STGCN
 from heronav.predict.train import load_meta, load_weights
@@ -36,9 +39,16 @@ def weights_dir() -> Path:
 
 def weights_path(name: str, dataset: str = "eth_ucy") -> Path:
     """Path of shipped weights ``name`` (``"sim"`` or an ETH/UCY held-out scene), or ``name``
-    itself if it is a ``.pt`` file."""
+    itself if it is a ``.pt`` file.
+
+    Raises:
+        FileNotFoundError: ``name`` ends in ``.pt`` and is not a file.
+        ValueError: ``name`` is no shipped model, or its file is missing.
+    """
     p = Path(name)
-    if p.suffix == ".pt" and p.exists():
+    if p.suffix == ".pt":
+        if not p.is_file():
+            raise FileNotFoundError(f"{p}: no such file (predictor weights)")
         return p
     if name not in MODELS:
         raise ValueError(f"unknown weights {name!r}: expected one of {MODELS} or a .pt file")
@@ -82,9 +92,23 @@ class Predictor:
     def load(cls, name: str = DEFAULT_WEIGHTS) -> Predictor:
         """Load shipped weights by name (default :data:`DEFAULT_WEIGHTS`, the simulator model;
         or an ETH/UCY held-out scene, see :data:`MODELS`) or a ``.pt`` path, with
-        ``weights_only=True``; :attr:`dt_s` is the step stored in the file (0.4 s if absent)."""
+        ``weights_only=True``; :attr:`dt_s` is the step stored in the file (0.4 s if absent).
+
+        Raises:
+            FileNotFoundError: a ``.pt`` path that is not a file.
+            ValueError: an unknown name; a
+                :class:`~heronav.common.errors.FileFormatError` naming the file where it is
+                not predictor weights (payload, config, tensors, ``meta`` or its ``dt_s``).
+        """
         path = weights_path(name)
-        return cls(load_weights(path), dt_s=float(load_meta(path).get("dt_s", 0.4)))
+        model = load_weights(path)
+        dt_s = load_meta(path).get("dt_s", 0.4)
+        if isinstance(dt_s, bool) or not isinstance(dt_s, Real) or not 0.0 < dt_s < math.inf:
+            raise FileFormatError(
+                f"{path}: meta.dt_s is {dt_s!r}, expected the model's time step in seconds "
+                "(a finite number > 0)"
+            )
+        return cls(model, dt_s=float(dt_s))
 
     def _check(self, history: np.ndarray) -> torch.Tensor:
         h = np.asarray(history, dtype=np.float32)
