@@ -6,11 +6,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from heronav.common.checkpoints import load_torch, save_torch
+from heronav.common.checkpoints import config_section, load_state, load_torch, save_torch
 from heronav.common.errors import FileFormatError
 from heronav.policies.graph_policy import METHODS, GraphConfig, GraphModel
 from heronav.policies.hero_checkpoint import check_kind, shipped_file
-from heronav.predict.train import config_section, load_state
 from heronav.sim import EnvConfig, action_table
 
 FORMAT = "heronav.graph/1"

@@ -5,11 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from heronav.common.checkpoints import load_torch, save_torch
+from heronav.common.checkpoints import config_section, load_state, load_torch, save_torch
 from heronav.common.errors import FileFormatError
 from heronav.policies.hero_config import HeroConfig
 from heronav.policies.hero_model import HeroModel
-from heronav.predict.train import config_section, load_state
 from heronav.sim import EnvConfig
 
 

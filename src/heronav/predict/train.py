@@ -18,9 +18,8 @@ import numpy as np
 import torch
 import yaml
 
-from heronav.common.checkpoints import load_torch, save_torch
-from heronav.common.config import ConfigBase, ConfigError
-from heronav.common.errors import FileFormatError, describe
+from heronav.common.checkpoints import config_section, load_state, load_torch, save_torch
+from heronav.common.errors import FileFormatError
 from heronav.common.files import write_atomic
 from heronav.predict.config import PredictorTrainConfig, STGCNConfig
 from heronav.predict.evaluate import evaluate, target_displacements
@@ -58,79 +57,6 @@ def save_weights(model: STGCN, path: str | Path, meta: dict[str, Any] | None = N
         {"config": model.config.to_dict(), "state_dict": model.state_dict(), "meta": meta or {}},
         path,
     )
-
-
-def config_section(payload: dict[str, Any], key: str, cls: type[ConfigBase], path: Any) -> Any:
-    """``cls.from_dict(payload[key])`` of a config section of the weights file ``path``, or
-    a :class:`~heronav.common.errors.FileFormatError` naming the file and the section (missing,
-    not a mapping, or a bad key or value). Shared, like :func:`load_state`, by the loaders of
-    predictor weights, HERO checkpoints and graph baseline checkpoints."""
-    if key not in payload:
-        raise FileFormatError(
-            f"{path}: the file lacks its {key!r} section, expected a mapping of "
-            f"{cls.__name__}'s fields"
-        )
-    section = payload[key]
-    if not isinstance(section, Mapping):
-        raise FileFormatError(
-            f"{path}: the {key!r} section is a {type(section).__name__}, expected a mapping "
-            f"of {cls.__name__}'s fields"
-        )
-    try:
-        return cls.from_dict(section)
-    except ConfigError as err:
-        raise FileFormatError(f"{path}: the {key!r} section: {describe(err)}") from err
-
-
-def _few(items: list[str], k: int = 3) -> str:
-    return ", ".join(items[:k]) + (", ..." if len(items) > k else "")
-
-
-def load_state(model: torch.nn.Module, state_dict: Any, path: str | Path) -> None:
-    """``model.load_state_dict(state_dict)`` for a model built from the configs of the file
-    ``path``, or a :class:`~heronav.common.errors.FileFormatError` naming the file and what
-    does not fit (not a mapping of tensors; tensors missing, unexpected, of another shape)
-    instead of torch's paragraphs, and for tensors of a dtype torch would cast silently
-    (complex ones to their real part)."""
-    name = type(model).__name__
-    if not isinstance(state_dict, Mapping):
-        raise FileFormatError(
-            f"{path}: state_dict is a {type(state_dict).__name__}, expected a mapping of "
-            f"{name}'s parameter names to tensors"
-        )
-    own = model.state_dict()
-    missing = [k for k in own if k not in state_dict]
-    unexpected = [k if isinstance(k, str) else repr(k) for k in state_dict if k not in own]
-    wrong = []
-    for k, want in own.items():
-        got = state_dict.get(k)
-        if k not in state_dict or not isinstance(want, torch.Tensor):
-            continue
-        if not isinstance(got, torch.Tensor):
-            wrong.append(f"{k} is a {type(got).__name__}")
-        elif got.shape != want.shape:
-            wrong.append(f"{k} {tuple(got.shape)} for {tuple(want.shape)}")
-        elif (got.is_floating_point(), got.is_complex()) != (
-            want.is_floating_point(),
-            want.is_complex(),
-        ):  # torch would cast (complex ones to their real part, with a warning only)
-            wrong.append(f"{k} {got.dtype} for {want.dtype}")
-    problems = [
-        f"{len(missing)} missing ({_few(missing)})" if missing else "",
-        f"{len(unexpected)} unexpected ({_few(unexpected)})" if unexpected else "",
-        f"{len(wrong)} of the wrong shape or type ({_few(wrong)})" if wrong else "",
-    ]
-    if any(problems):
-        raise FileFormatError(
-            f"{path}: state_dict does not fit the {name} of the file's configs: tensors "
-            f"{'; '.join(p for p in problems if p)}, expected the {len(own)} tensors of that model"
-        )
-    try:
-        model.load_state_dict(state_dict)
-    except (RuntimeError, TypeError, ValueError) as err:  # a dtype torch cannot copy
-        raise FileFormatError(
-            f"{path}: state_dict does not load into {name} ({describe(err)})"
-        ) from err
 
 
 def load_meta(path: str | Path) -> dict[str, Any]:
