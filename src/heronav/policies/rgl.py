@@ -176,7 +176,32 @@ def fuse_map_features(
     return torch.cat((embedding, map_feat.expand(*lead, map_features)), dim=-1)
 
 
-class RelationalGraph(nn.Module):
+class NodeEmbedding(nn.Module):
+    """The node features of the CrowdNav graphs: ``X = [w_r(robot); w_h(humans)]``, the
+    robot's and the pedestrians' states embedded by their own MLPs (``[64, x_dim]``, ReLU
+    after both layers, as RGL's and SG-D3QN's ``wr_dims`` / ``wh_dims``).
+
+    Args:
+        x_dim: width of the node features.
+        hidden: hidden width of both MLPs.
+    """
+
+    def __init__(self, x_dim: int, hidden: int) -> None:
+        super().__init__()
+        self.w_r = mlp((ROBOT_FEATURES, hidden, x_dim), last_relu=True)
+        self.w_h = mlp((HUMAN_FEATURES, hidden, x_dim), last_relu=True)
+
+    def embed(
+        self, robot: torch.Tensor, humans: torch.Tensor, mask: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """The node features ``X [L, N + 1, x_dim]`` (robot first) and the node mask
+        ``visible [L, N + 1]``, ``L`` the broadcast leading dims (:func:`check_graph_inputs`)."""
+        robot, humans, _, visible = check_graph_inputs(robot, humans, mask)
+        x = torch.cat((self.w_r(robot).unsqueeze(-2), self.w_h(humans)), dim=-2)
+        return x, visible
+
+
+class RelationalGraph(NodeEmbedding):
     """RGL's relational graph (RGL ``graph_model.py`` class ``RGL``; notes 3.2).
 
     ``X = [w_r(robot); w_h(humans)]``, ``A = softmax(X W_a X^T)`` over the visible nodes (an
@@ -191,23 +216,13 @@ class RelationalGraph(nn.Module):
     """
 
     def __init__(self, cfg: RGLNetConfig | None = None) -> None:
-        super().__init__()
-        self.cfg = cfg = cfg or RGLNetConfig()
+        cfg = cfg or RGLNetConfig()
+        super().__init__(cfg.x_dim, cfg.embed_hidden)
+        self.cfg = cfg
         d = cfg.x_dim
-        self.w_r = mlp((ROBOT_FEATURES, cfg.embed_hidden, d), last_relu=True)
-        self.w_h = mlp((HUMAN_FEATURES, cfg.embed_hidden, d), last_relu=True)
         self.w_a = nn.Parameter(torch.randn(d, d))
         self.w1 = nn.Parameter(torch.randn(d, d))
         self.w2 = nn.Parameter(torch.randn(d, d))
-
-    def embed(
-        self, robot: torch.Tensor, humans: torch.Tensor, mask: torch.Tensor
-    ) -> tuple[torch.Tensor, torch.Tensor]:
-        """The node features ``X [L, N + 1, x_dim]`` (robot first) and the node mask
-        ``visible [L, N + 1]``, ``L`` the broadcast leading dims (:func:`check_graph_inputs`)."""
-        robot, humans, _, visible = check_graph_inputs(robot, humans, mask)
-        x = torch.cat((self.w_r(robot).unsqueeze(-2), self.w_h(humans)), dim=-2)
-        return x, visible
 
     def adjacency(self, x: torch.Tensor, visible: torch.Tensor) -> torch.Tensor:
         """``A [L, N + 1, N + 1]``: row ``i`` of a visible node is ``softmax_j(x_i W_a x_j)`` over

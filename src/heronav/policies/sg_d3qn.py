@@ -41,10 +41,8 @@ from torch import nn
 from heronav.common.config import ConfigBase, ConfigError, bounded
 from heronav.policies.graph_policy import top_actions
 from heronav.policies.rgl import (
-    HUMAN_FEATURES,
-    ROBOT_FEATURES,
     GraphStatePredictor,
-    check_graph_inputs,
+    NodeEmbedding,
     fuse_map_features,
     masked_softmax,
     mlp,
@@ -109,7 +107,7 @@ class _AttentionLayer(nn.Module):
         return masked_softmax(e, allowed) @ x
 
 
-class GraphAttention(nn.Module):
+class GraphAttention(NodeEmbedding):
     """SG-D3QN's ``GAT_RL`` graph (notes 3.3).
 
     ``X = [w_r(robot); w_h(humans)]``; ``H1 = GAT_0(X)``, ``H2 = GAT_1(H1)``; output
@@ -122,11 +120,10 @@ class GraphAttention(nn.Module):
     """
 
     def __init__(self, cfg: SGD3QNNetConfig | None = None) -> None:
-        super().__init__()
-        self.cfg = cfg = cfg or SGD3QNNetConfig()
+        cfg = cfg or SGD3QNNetConfig()
+        super().__init__(cfg.x_dim, cfg.embed_hidden)
+        self.cfg = cfg
         d = cfg.x_dim
-        self.w_r = mlp((ROBOT_FEATURES, cfg.embed_hidden, d), last_relu=True)
-        self.w_h = mlp((HUMAN_FEATURES, cfg.embed_hidden, d), last_relu=True)
         self.gat0 = _AttentionLayer(d, cfg.score_hidden, cfg.leaky_slope)
         self.gat1 = _AttentionLayer(d, cfg.score_hidden, cfg.leaky_slope)
 
@@ -144,8 +141,7 @@ class GraphAttention(nn.Module):
     ) -> torch.Tensor:
         """``robot [..., 9]``, ``humans [..., N, 5]``, ``mask [..., N]`` -> node embeddings
         ``[..., N + 1, x_dim]`` (robot node first; masked pedestrians' nodes are zero)."""
-        robot, humans, _, visible = check_graph_inputs(robot, humans, mask)
-        x = torch.cat((self.w_r(robot).unsqueeze(-2), self.w_h(humans)), dim=-2)
+        x, visible = self.embed(robot, humans, mask)
         allowed = self.adjacency(visible)
         h1 = self.gat0(x, allowed)
         h2 = self.gat1(h1, allowed)
