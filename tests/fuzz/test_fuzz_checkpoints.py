@@ -62,7 +62,8 @@ def test_a_torch_file_of_another_object_is_refused(obj, tmp_path):
     assert load_torch(path) is not None or obj == "none"  # it is a readable torch file
     assert "is not a HERO checkpoint (format heronav.hero/1)" in _refused("hero", path)
     if obj != "other_format":
-        assert "is not a graph baseline checkpoint (heronav.graph/1)" in _refused("graph", path)
+        want = "is not a graph baseline checkpoint (format heronav.graph/1)"
+        assert want in _refused("graph", path)
     assert "the payload lacks" in _refused("predictor", path)
     with pytest.raises(FileFormatError, match=r"lacks \['a'\]"):
         load_torch(path, keys=("a",))

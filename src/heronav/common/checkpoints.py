@@ -124,3 +124,21 @@ def load_state(model: torch.nn.Module, state_dict: Any, path: str | Path) -> Non
         raise FileFormatError(
             f"{path}: state_dict does not load into {name} ({describe(err)})"
         ) from err
+
+
+def model_payload(
+    path: str | Path, fmt: str, what: str, sections: dict[str, type[ConfigBase]]
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """A model checkpoint of format ``fmt`` (``what`` names it in errors): the payload and its
+    config ``sections`` read (:func:`config_section`), or a FileFormatError naming the file
+    (not a torch file, another format, a bad section, no ``state_dict``)."""
+    payload = load_torch(path)
+    if not isinstance(payload, dict) or payload.get("format") != fmt:
+        raise FileFormatError(f"checkpoint: {path} is not a {what} checkpoint (format {fmt})")
+    cfgs = {k: config_section(payload, k, cls, path) for k, cls in sections.items()}
+    if "state_dict" not in payload:
+        raise FileFormatError(
+            f"{path}: the file lacks its 'state_dict', expected a mapping of parameter names "
+            "to tensors"
+        )
+    return payload, cfgs

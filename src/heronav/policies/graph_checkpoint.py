@@ -6,8 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from heronav.common.checkpoints import config_section, load_state, load_torch, save_torch
-from heronav.common.errors import FileFormatError
+from heronav.common.checkpoints import load_state, model_payload, save_torch
 from heronav.policies.graph_policy import METHODS, GraphConfig, GraphModel
 from heronav.policies.hero_checkpoint import check_kind, shipped_file
 from heronav.sim import EnvConfig, action_table
@@ -41,16 +40,10 @@ def load_graph_checkpoint(path: str | Path) -> tuple[GraphModel, EnvConfig, dict
             graph baseline checkpoint, a config section missing or bad, or a ``state_dict``
             that is not the tensors of the model those configs build.
     """
-    payload = load_torch(path)
-    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
-        raise FileFormatError(f"checkpoint: {path} is not a graph baseline checkpoint ({FORMAT})")
-    cfg = config_section(payload, "graph", GraphConfig, path)
-    env_cfg = config_section(payload, "env", EnvConfig, path)
-    if "state_dict" not in payload:
-        raise FileFormatError(
-            f"{path}: the file lacks its 'state_dict', expected a mapping of parameter names "
-            "to tensors"
-        )
+    payload, cfgs = model_payload(
+        path, FORMAT, "graph baseline", {"graph": GraphConfig, "env": EnvConfig}
+    )
+    cfg, env_cfg = cfgs["graph"], cfgs["env"]
     rb = env_cfg.robot
     model = GraphModel(
         cfg, env_cfg, len(action_table(rb.v_pref, rb.kinematics, rb.rotation_max_rad))

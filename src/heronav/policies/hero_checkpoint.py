@@ -5,8 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from heronav.common.checkpoints import config_section, load_state, load_torch, save_torch
-from heronav.common.errors import FileFormatError
+from heronav.common.checkpoints import load_state, model_payload, save_torch
 from heronav.policies.hero_config import HeroConfig
 from heronav.policies.hero_model import HeroModel
 from heronav.sim import EnvConfig
@@ -66,18 +65,10 @@ def load_checkpoint(path: str | Path) -> tuple[HeroModel, EnvConfig, dict[str, A
             HERO checkpoint, a config section missing or bad, or a ``state_dict`` that is not
             the tensors of the model those configs build.
     """
-    payload = load_torch(path)
-    if not isinstance(payload, dict) or payload.get("format") != "heronav.hero/1":
-        raise FileFormatError(
-            f"checkpoint: {path} is not a HERO checkpoint (format heronav.hero/1)"
-        )
-    cfg = config_section(payload, "hero", HeroConfig, path)
-    env_cfg = config_section(payload, "env", EnvConfig, path)
-    if "state_dict" not in payload:
-        raise FileFormatError(
-            f"{path}: the file lacks its 'state_dict', expected a mapping of parameter names "
-            "to tensors"
-        )
+    payload, cfgs = model_payload(
+        path, "heronav.hero/1", "HERO", {"hero": HeroConfig, "env": EnvConfig}
+    )
+    cfg, env_cfg = cfgs["hero"], cfgs["env"]
     model = HeroModel(cfg, env_cfg)
     load_state(model, payload["state_dict"], path)
     extra = {k: v for k, v in payload.items() if k not in ("hero", "env", "state_dict", "format")}
