@@ -465,3 +465,37 @@ def test_int_types():
     for parse, text in ((positive_int, "0"), (nonnegative_int, "-1"), (positive_int, "2.5")):
         with pytest.raises(argparse.ArgumentTypeError, match=repr(text).strip("'")):
             parse(text)
+
+
+def test_sweep_missing_config(files, capsys):
+    code, err = _run(["sweep", "--config", files.missing_yaml, "--status"], capsys)
+    assert code == 2
+    _error_line(err, files.missing_yaml, "no such file")
+
+
+def test_sweep_config_wrong_type(tmp_path, capsys):
+    cfg = tmp_path / "rgl.yaml"
+    cfg.write_text("method: rgl\ngraph:\n  method: rgl\n  planning_depth: deep\n")
+    code, err = _run(["sweep", "--config", cfg, "--seeds", "0"], capsys)
+    assert code == 2
+    _error_line(err, cfg, "GraphConfig.planning_depth", "'deep'")
+
+
+def test_sweep_method_and_graph_section_disagree(tmp_path, capsys):
+    cfg = tmp_path / "rgl.yaml"
+    cfg.write_text("method: rgl\ngraph:\n  method: sg-d3qn\n")
+    code, err = _run(["sweep", "--config", cfg, "--status"], capsys)
+    assert code == 2
+    _error_line(err, cfg, "graph.method", "'sg-d3qn' differs from method 'rgl'")
+
+
+def test_sweep_negative_seed(files, capsys):
+    code, err = _run(["sweep", "--config", files.empty, "--seeds", "-1"], capsys)
+    assert code == 2
+    _argparse_error(err, "heronav sweep", "--seeds", "-1")
+
+
+def test_eval_baseline_without_a_shipped_model(capsys):
+    code, err = _run(["eval", "--policy", "rgl", "--episodes", "1"], capsys)
+    assert code == 2
+    _error_line(err, "no shipped rgl model for 'crowd'", "pass --checkpoint")
