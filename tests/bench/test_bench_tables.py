@@ -131,7 +131,7 @@ def test_the_dataset_table_runs_the_crowd_models_on_the_recordings(bench_cache, 
     assert main(["bench", "tables", "--table", "3", "--episodes", "6", "--methods", "ORCA*",
                  "HERO", "--out", str(tmp_path)]) == 0  # fmt: skip
     md = (tmp_path / "tables.md").read_text()
-    scenes = md[md.index("Per scene"):].splitlines()
+    scenes = md[md.index("Per scene") :].splitlines()
     assert scenes[2] == "| method | seed | eth | hotel | univ | zara1 | zara2 |"
     orca = next(line for line in scenes if line.startswith("| ORCA*-k |")).split(" | ")
     assert all(" / " in c for c in orca[2:])  # 6 episodes: scenes 0..4, eth twice
