@@ -142,3 +142,14 @@ def test_open_space_plans_replay_in_the_env(setting):
     assert len(found) >= 2, [r["status"] for r in rows]
     # the env replays each found plan to the goal, in the planned number of steps
     assert all(r["outcome"] == "success" and r["steps"] == r["planned_steps"] for r in found)
+
+
+def test_replay_pedestrians_entering_are_swept_from_their_entry_position():
+    # dataset test episode 66: the search once swept a pedestrian entering during a step from
+    # its stale position, where the env sweeps it standing at its entry point, and the plan
+    # it found collided on replay
+    from heronav.sim import dataset_preset
+
+    (row,) = run(dataset_preset("all", "test"), [2_000_066], first_episode=66)
+    assert row["status"] == "found" and row["outcome"] == "success"
+    assert row["steps"] == row["planned_steps"]

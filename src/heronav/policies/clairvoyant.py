@@ -329,6 +329,10 @@ def search_inputs(
         raise ValueError("clairvoyant search: robot.kinematics must be 'holonomic'")
     if active.ndim == 1:  # one mask for every step (a generated crowd)
         active = np.broadcast_to(active, peds.shape[:2])
+    entering = ~active[:-1] & active[1:]  # the replay's pedestrians that enter at t + 1
+    if entering.any():  # the env sweeps them from their entry position (a standing start)
+        peds = np.array(peds, dtype=np.float64)
+        peds[:-1][entering] = peds[1:][entering]
     li = int(state.layout[e])
     cache = cache or LatticeCache()
     reach = float(cfg.robot.v_pref * cfg.dt_s)
