@@ -100,7 +100,7 @@ def _graph_decision(method: str, map_source: str, reps: int) -> dict[str, float]
     cfg = _TEN_CFG.replace(observation={"cumulative_map": map_source == "cumulative"})
     sim, st = _ten_visible_state(cfg)
     torch.manual_seed(0)
-    pol = GraphPolicy(GraphModel(GraphConfig(method=method, map_source=map_source), cfg, 126), cfg)
+    pol = GraphPolicy(GraphModel(GraphConfig(method=method, map_source=map_source), cfg), cfg)
     assert int(pol.observe(sim, st).mask.sum()) == 10
     for _ in range(10):  # warm-up
         pol.act(sim, st)

@@ -127,9 +127,7 @@ def graph_file(tmp_path_factory) -> Path:
     from heronav.sim import EnvConfig
 
     path = tmp_path_factory.mktemp("graph") / "rgl.pt"
-    save_graph_checkpoint(
-        path, GraphModel(GraphConfig(method="rgl"), EnvConfig(), 126), EnvConfig()
-    )
+    save_graph_checkpoint(path, GraphModel(GraphConfig(method="rgl"), EnvConfig()), EnvConfig())
     return path
 
 

@@ -12,6 +12,7 @@ import pytest
 import torch
 
 from heronav.bench.runners import MethodSpec
+from heronav.policies.discrete import nearest_action
 from heronav.policies.graph_checkpoint import load_graph_checkpoint, save_graph_checkpoint
 from heronav.policies.graph_policy import (
     GraphConfig,
@@ -19,7 +20,6 @@ from heronav.policies.graph_policy import (
     GraphPolicy,
     Nodes,
     goal_frame,
-    nearest_action,
     pedestrian_velocities,
 )
 from heronav.sim import EnvConfig, Simulator, action_table, crowd_preset
@@ -30,9 +30,7 @@ from heronav.train.trainer import Trainer
 
 def _policy(method: str, env: EnvConfig, map_source: str = "none", **kw) -> GraphPolicy:
     torch.manual_seed(0)
-    rb = env.robot
-    n = len(action_table(rb.v_pref, rb.kinematics, rb.rotation_max_rad))
-    model = GraphModel(GraphConfig(method=method, map_source=map_source, **kw), env, n)
+    model = GraphModel(GraphConfig(method=method, map_source=map_source, **kw), env)
     return GraphPolicy(model, env)
 
 

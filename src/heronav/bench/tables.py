@@ -382,8 +382,10 @@ def markdown(results: Sequence[RunResult], episodes: int) -> str:
 
 
 def per_scene(group: Sequence[RunResult]) -> list[str]:
-    """The ``dataset`` cell's runs split by scene (episode ``k`` replays scene ``k mod 5``,
-    :mod:`heronav.bench.protocol`): ``SR [95% CI] / CP`` per scene, the markdown lines."""
+    """The ``dataset`` cell's runs split by scene (episode ``k`` replays the scene of
+    :func:`~heronav.evaluation.runner.episode_layout`, ``k mod 5``): ``SR [95% CI] / CP`` per
+    scene, the markdown lines."""
+    from heronav.evaluation.runner import episode_layout
     from heronav.sim.replay import SCENES
 
     have = [r for r in group if r.rows]
@@ -394,7 +396,7 @@ def per_scene(group: Sequence[RunResult]) -> list[str]:
     for r in have:
         vals = []
         for i in range(len(SCENES)):
-            rows = [x for x in r.rows or [] if int(x["episode"]) % len(SCENES) == i]
+            rows = [x for x in r.rows or [] if episode_layout(int(x["episode"]), len(SCENES)) == i]
             if not rows:
                 vals.append("")
                 continue

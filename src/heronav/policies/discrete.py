@@ -13,6 +13,31 @@ from heronav.envs.observations import Observer
 from heronav.sim import EnvConfig, Simulator, WorldState, action_table, kernel_params
 
 
+def visible_order(mask: np.ndarray) -> np.ndarray:
+    """``(E, n)`` each env's visible pedestrian slots first (stable), cut to the most crowded
+    view's count (at least one slot): the graphs then have as many nodes as that view, not
+    ``max_humans``."""
+    order = np.argsort(~mask, axis=1, kind="stable")
+    return order[:, : max(int(mask.sum(axis=1).max(initial=0)), 1)]
+
+
+def action_scale(robot: Any) -> np.ndarray:
+    """``(2,)`` the scale of the action parameters of ``robot`` (an
+    :class:`~heronav.sim.config.RobotConfig`): ``v_pref`` for both holonomic velocities, the
+    speed's ``v_pref`` and the rotation's limit for a unicycle."""
+    if robot.kinematics == "holonomic":
+        return np.array([robot.v_pref, robot.v_pref])
+    return np.array([robot.v_pref, max(robot.rotation_max_rad, 1e-9)])
+
+
+def nearest_action(table: np.ndarray, params: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """``(E,)`` the action of ``table (A, 2)`` nearest to each of ``params (E, 2)``, distances
+    measured after dividing both by ``scale (2,)`` (the expert's demonstrations as indices of
+    the action set, for the Q networks' imitation targets)."""
+    d = ((table[None] - params[:, None]) / scale) ** 2
+    return np.argmin(d.sum(-1), axis=1)
+
+
 class ActionSetPolicy:
     """A policy scoring the action set of ``E`` envs at once (:meth:`q_values`, the subclass's)
     and choosing by :meth:`act` (indices) or :meth:`actions` (continuous env actions, the
@@ -54,6 +79,16 @@ class ActionSetPolicy:
     def explore_mask(self, q: np.ndarray) -> np.ndarray | None:
         """``(E, A)`` the actions exploration draws from, or None for all of them."""
         return None
+
+    def advance(self, state: WorldState, o: Any) -> Any:
+        """Carry the observed state into the policy's memory where it has one (HERO's GRU);
+        called where another policy acts for it (an imitation expert). Nothing here."""
+        return None
+
+    def action_index(self, params: np.ndarray) -> np.ndarray:
+        """``(E,)`` the action of the set nearest to each of the parameters ``(E, 2)``
+        (:func:`nearest_action`)."""
+        return nearest_action(self.table, params, action_scale(self.env_cfg.robot))
 
     def act(
         self,

@@ -9,7 +9,7 @@ from typing import Any
 from heronav.common.checkpoints import load_state, model_payload, save_torch
 from heronav.policies.graph_policy import METHODS, GraphConfig, GraphModel
 from heronav.policies.hero_checkpoint import check_kind, shipped_file
-from heronav.sim import EnvConfig, action_table
+from heronav.sim import EnvConfig
 
 FORMAT = "heronav.graph/1"
 
@@ -44,10 +44,7 @@ def load_graph_checkpoint(path: str | Path) -> tuple[GraphModel, EnvConfig, dict
         path, FORMAT, "graph baseline", {"graph": GraphConfig, "env": EnvConfig}
     )
     cfg, env_cfg = cfgs["graph"], cfgs["env"]
-    rb = env_cfg.robot
-    model = GraphModel(
-        cfg, env_cfg, len(action_table(rb.v_pref, rb.kinematics, rb.rotation_max_rad))
-    )
+    model = GraphModel(cfg, env_cfg)
     load_state(model, payload["state_dict"], path)
     extra = {k: v for k, v in payload.items() if k not in ("graph", "env", "state_dict", "format")}
     return model, env_cfg, extra

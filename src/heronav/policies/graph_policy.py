@@ -37,7 +37,7 @@ from torch import nn
 
 from heronav.common.config import ConfigBase, bounded
 from heronav.layouts import NUM_CATEGORIES
-from heronav.policies.discrete import ActionSetPolicy
+from heronav.policies.discrete import ActionSetPolicy, visible_order
 from heronav.sim import (
     OUTCOME_RUNNING,
     OUTCOME_TIMEOUT,
@@ -46,6 +46,7 @@ from heronav.sim import (
     Simulator,
     StepInputs,
     WorldState,
+    action_table,
     evaluate_actions,
 )
 
@@ -234,12 +235,13 @@ class GraphModel(nn.Module):
 
     Args:
         cfg: the baseline.
-        env_cfg: the env (its map channels and window).
-        n_actions: the action set's size.
+        env_cfg: the env (its map channels and window, its robot's action set).
     """
 
-    def __init__(self, cfg: GraphConfig, env_cfg: EnvConfig, n_actions: int) -> None:
+    def __init__(self, cfg: GraphConfig, env_cfg: EnvConfig) -> None:
         super().__init__()
+        rb = env_cfg.robot
+        n_actions = len(action_table(rb.v_pref, rb.kinematics, rb.rotation_max_rad))
         self.cfg = cfg
         mf = 0
         self.map_encoder: MapEncoder | None = None
@@ -391,7 +393,6 @@ class GraphPolicy(ActionSetPolicy):
             raise ValueError("map_source 'cumulative' needs observation.cumulative_map = true")
         if env_cfg.observation.relative:
             raise ValueError("observation.relative: the graph baselines read world-frame histories")
-        self.h_in = torch.zeros(0, 0)
         self.last_allowed: np.ndarray | None = None
         """``(E, A)`` the last decision's actions not meeting a known obstacle."""
 
@@ -448,9 +449,7 @@ class GraphPolicy(ActionSetPolicy):
     def root(self, state: WorldState, o: GraphObserved) -> Nodes:
         """The observed states as search nodes (visible pedestrians first, unused slots
         dropped: the graphs have as many nodes as the most crowded view)."""
-        order = torch.argsort((~o.mask).to(torch.int8), dim=1, stable=True)
-        n = max(int(o.mask.sum(1).max()) if o.mask.numel() else 0, 1)
-        order = order[:, :n]
+        order = torch.from_numpy(visible_order(o.mask.numpy()))
         mask = torch.gather(o.mask, 1, order)
         humans = torch.gather(o.humans, 1, order[..., None].expand(-1, -1, HUMAN_DIM))
         return Nodes(
@@ -561,21 +560,10 @@ class GraphPolicy(ActionSetPolicy):
             self.last_allowed = self.allowed(x)
             return plan(self, state, root, x, mf)
 
-    def advance(self, state: WorldState, o: GraphObserved) -> None:
-        """Nothing to carry between steps (no recurrent state; the trainer's interface)."""
-
     def explore_mask(self, q: np.ndarray) -> np.ndarray | None:
         """With ``avoid_known_obstacles``, exploration draws from the actions that do not meet
         a known obstacle (all of them otherwise; the search's unscored actions included)."""
         return self.last_allowed if self.cfg.avoid_known_obstacles else None
-
-
-def nearest_action(table: np.ndarray, params: np.ndarray, scale: np.ndarray) -> np.ndarray:
-    """``(E,)`` the action of ``table (A, 2)`` nearest to each of ``params (E, 2)``, distances
-    measured after dividing both by ``scale (2,)`` (the expert's demonstrations as indices of
-    the action set, for the Q networks' imitation targets)."""
-    d = ((table[None] - params[:, None]) / scale) ** 2
-    return np.argmin(d.sum(-1), axis=1)
 
 
 def top_actions(score: np.ndarray, width: int) -> np.ndarray:
@@ -602,7 +590,6 @@ __all__ = [
     "goal_frame",
     "human_state",
     "information_set",
-    "nearest_action",
     "pedestrian_velocities",
     "robot_state",
     "top_actions",

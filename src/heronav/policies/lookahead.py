@@ -30,7 +30,7 @@ import torch
 
 from heronav.geometry import world_to_cell
 from heronav.layouts import goal_distance_field
-from heronav.policies.discrete import ActionSetPolicy
+from heronav.policies.discrete import ActionSetPolicy, visible_order
 from heronav.policies.hero_checkpoint import load_checkpoint, save_checkpoint, shipped_checkpoint
 from heronav.policies.hero_config import (
     INFORMATION_SETS,
@@ -404,9 +404,7 @@ def _visible_first(obs: dict[str, np.ndarray]) -> np.ndarray:
     the graph then has as many nodes as the most crowded view, not ``max_humans``. Returns
     the ``(E, n)`` pedestrian index of each kept slot."""
     mask = obs["humans_mask"].astype(bool)
-    order = np.argsort(~mask, axis=1, kind="stable")
-    n = max(int(mask.sum(axis=1).max(initial=0)), 1)
-    order = order[:, :n]
+    order = visible_order(mask)
     obs["humans_mask"] = np.take_along_axis(mask, order, 1).astype(np.uint8)
     obs["humans"] = np.take_along_axis(obs["humans"], order[:, :, None, None], 1)
     return order

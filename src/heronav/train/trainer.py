@@ -36,9 +36,9 @@ from heronav.evaluation.seeds import episode_seeds
 from heronav.policies import make_policy
 from heronav.policies.clairvoyant import ClairvoyantExpert
 from heronav.policies.graph_checkpoint import save_graph_checkpoint
-from heronav.policies.graph_policy import GraphModel, GraphPolicy, nearest_action
+from heronav.policies.graph_policy import GraphModel, GraphPolicy
 from heronav.policies.lookahead import HeroModel, HeroPolicy, save_checkpoint
-from heronav.sim import OUTCOMES, Simulator, action_table, continuous_to_params
+from heronav.sim import OUTCOMES, Simulator, continuous_to_params
 from heronav.train.config import PolicyTrainConfig
 from heronav.train.graph_update import graph_update
 from heronav.train.replay import GraphReplay, ReplayBuffer
@@ -80,9 +80,7 @@ class Trainer:
         self.graph = cfg.method != "hero"
         self.device = resolve_device(cfg.device)
         if self.graph:
-            rb = cfg.env.robot
-            n_actions = len(action_table(rb.v_pref, rb.kinematics, rb.rotation_max_rad))
-            self.model: Any = GraphModel(cfg.graph, cfg.env, n_actions)
+            self.model: Any = GraphModel(cfg.graph, cfg.env)
             self.policy: Any = GraphPolicy(self.model, cfg.env)
         else:
             self.model = HeroModel(cfg.hero, cfg.env)
@@ -173,9 +171,6 @@ class Trainer:
         after = np.full(ne, -1)
         table = pol.table
         rb = self.env_cfg.robot
-        scale = np.array([rb.v_pref, rb.v_pref if rb.kinematics == "holonomic" else 1.0])
-        if rb.kinematics != "holonomic":
-            scale[1] = max(rb.rotation_max_rad, 1e-9)
         steps = 0
         while True:
             o = pol.observe(sim, st)
@@ -186,7 +181,7 @@ class Trainer:
                 pol.advance(st, o)
                 cont = expert.actions(sim, st)
                 params = continuous_to_params(cont, rb.v_pref, rb.kinematics, rb.rotation_max_rad)
-                act = nearest_action(table, params, scale)
+                act = pol.action_index(params)
             for e in pending:
                 after[e] = self._add(o, e)
                 buf.link(prev[e], after[e])
