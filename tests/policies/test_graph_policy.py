@@ -4,7 +4,6 @@ checkpoints, and a training run that resumes exactly."""
 
 from __future__ import annotations
 
-import csv
 import math
 
 import numpy as np
@@ -25,7 +24,7 @@ from heronav.policies.graph_policy import (
 from heronav.sim import EnvConfig, Simulator, action_table, crowd_preset
 from heronav.train.config import ILConfig, PolicyTrainConfig, RLConfig
 from heronav.train.graph_update import predictor_loss
-from heronav.train.trainer import Trainer
+from heronav.train.trainer import Trainer, read_log
 
 
 def _policy(method: str, env: EnvConfig, map_source: str = "none", **kw) -> GraphPolicy:
@@ -258,12 +257,8 @@ def test_graph_training_resumes_to_the_same_next_step(tmp_path, method, map_sour
     assert all(torch.equal(sa[k], sb[k]) for k in sa)
     assert resumed.progress["updates"] == straight.progress["updates"] > 0
 
-    def rows(d):
-        with (d / "log.csv").open() as f:
-            return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(f)]
-
-    assert rows(a) == rows(b)
-    assert any(r["phase"] == "val" for r in rows(a))
+    assert read_log(a, timing=False) == read_log(b, timing=False)
+    assert any(r["phase"] == "val" for r in read_log(a, timing=False))
     model, env_cfg, extra = load_graph_checkpoint(a / "best.pt")
     assert model.cfg == cfg.graph and env_cfg == cfg.env and "val" in extra
 

@@ -4,7 +4,6 @@ uninterrupted run: the same log rows and the same final weights."""
 
 from __future__ import annotations
 
-import csv
 import os
 import signal
 import subprocess
@@ -17,6 +16,7 @@ import torch
 from heronav.policies.lookahead import load_checkpoint
 from heronav.sim import crowd_preset
 from heronav.train.config import ILConfig, PolicyTrainConfig, RLConfig
+from heronav.train.trainer import read_log
 
 
 def _config(path) -> None:
@@ -42,11 +42,6 @@ def _train(cfg, out, *extra) -> subprocess.Popen:
     cmd = [sys.executable, "-m", "heronav.cli", "train", "--config", str(cfg), "--out", str(out),
            "--no-progress", *extra]  # fmt: skip
     return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-
-
-def _rows(d):
-    with (d / "log.csv").open() as f:
-        return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(f)]
 
 
 def _kill_when(proc: subprocess.Popen, ready, timeout_s: float = 300) -> bool:
@@ -85,7 +80,7 @@ def test_train_killed_three_times_resumes_to_the_uninterrupted_run(tmp_path):
         assert killed, f"{what}: the run ended before the kill point"
         p = _train(cfg, run, "--resume")
         assert p.wait(timeout=600) == 0, (what, p.stderr.read().decode())
-        assert _rows(run) == _rows(ref), what
+        assert read_log(run, timing=False) == read_log(ref, timing=False), what
         a, _, _ = load_checkpoint(run / "last.pt")
         b, _, _ = load_checkpoint(ref / "last.pt")
         sa, sb = a.state_dict(), b.state_dict()

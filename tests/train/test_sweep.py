@@ -9,7 +9,6 @@ the test process differed from every fresh process in the 8th digit of a loss).
 
 from __future__ import annotations
 
-import csv
 import os
 import signal
 import subprocess
@@ -25,7 +24,7 @@ from heronav.policies.lookahead import load_checkpoint
 from heronav.sim import crowd_preset
 from heronav.train.config import ILConfig, PolicyTrainConfig, RLConfig
 from heronav.train.sweep import FINISHED, format_status, plan, status, sweep
-from heronav.train.trainer import resolve_device
+from heronav.train.trainer import read_log, resolve_device
 
 
 def _configs(tmp_path, rl_episodes: int = 8) -> list[str]:
@@ -60,11 +59,6 @@ def _serial_cli(cfgs: list[str], seeds: list[int], out) -> None:
     subprocess.run(cmd, check=True, capture_output=True, timeout=600)
 
 
-def _rows(d):
-    with (d / "log.csv").open() as f:
-        return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(f)]
-
-
 @pytest.fixture(scope="module")
 def local_ray():
     ray = pytest.importorskip("ray")
@@ -90,11 +84,16 @@ def test_ray_sweep_equals_the_serial_runs_and_skips_finished_ones(tmp_path, loca
     res_s = sweep(serial, echo=lambda *_: None)  # finished: read back, not trained again
     res_r = sweep(on_ray, backend="ray", workers=2, echo=lambda *_: None)
     for a, b in zip(serial, on_ray, strict=True):
-        ra, rb = _rows(tmp_path / "serial" / a.name), _rows(tmp_path / "ray" / b.name)
+        ra, rb = (
+            read_log(tmp_path / "serial" / a.name, timing=False),
+            read_log(tmp_path / "ray" / b.name, timing=False),
+        )
         assert ra == rb and any(r["phase"] == "val" for r in ra)
     assert [r["best_sr"] for r in res_s] == [r["best_sr"] for r in res_r]
     # seeds differ: the two seeds of a config are different runs
-    assert _rows(tmp_path / "serial" / "tiny-rgl-s0") != _rows(tmp_path / "serial" / "tiny-rgl-s1")
+    assert read_log(tmp_path / "serial" / "tiny-rgl-s0", timing=False) != read_log(
+        tmp_path / "serial" / "tiny-rgl-s1", timing=False
+    )
     view = status(on_ray)
     assert all(v["state"] == "finished" and v["episodes"] == v["of"] for v in view)
     assert "tiny-rgl-s1" in format_status(view)
@@ -137,7 +136,9 @@ def test_a_killed_ray_worker_is_retried_to_the_same_final_checkpoint(tmp_path, l
     b, _, _ = load_checkpoint(tmp_path / "straight" / "tiny-hero-s0" / "last.pt")
     sa, sb = a.state_dict(), b.state_dict()
     assert all(torch.equal(sa[k], sb[k]) for k in sa)
-    assert _rows(run_dir) == _rows(tmp_path / "straight" / "tiny-hero-s0")
+    assert read_log(run_dir, timing=False) == read_log(
+        tmp_path / "straight" / "tiny-hero-s0", timing=False
+    )
 
 
 def test_a_finished_run_is_skipped_and_the_view_reads_the_logs(tmp_path):

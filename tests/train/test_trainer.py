@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import copy
-import csv
 import json
 
 import pytest
@@ -16,7 +15,7 @@ from heronav.policies.lookahead import load_checkpoint
 from heronav.sim import EnvConfig, crowd_preset
 from heronav.sim.config import ConfigError
 from heronav.train.config import ILConfig, PolicyTrainConfig, RLConfig
-from heronav.train.trainer import Trainer
+from heronav.train.trainer import Trainer, read_log
 
 
 def _cfg(**rl) -> PolicyTrainConfig:
@@ -110,16 +109,12 @@ def test_checkpoint_resumes_to_the_same_next_step(tmp_path):
     assert all(torch.equal(sa[k], sb[k]) for k in sa)
     assert resumed.progress["updates"] == straight.progress["updates"] > 0
 
-    def rows(d):
-        with (d / "log.csv").open() as f:
-            return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(f)]
-
-    assert rows(a) == rows(b)
-    assert any(r["phase"] == "val" for r in rows(a))
+    assert read_log(a, timing=False) == read_log(b, timing=False)
+    assert any(r["phase"] == "val" for r in read_log(a, timing=False))
     model, env_cfg, extra = load_checkpoint(a / "best.pt")
     assert env_cfg == cfg.env and "val" in extra
     # every validation keeps its model, named by the RL episodes, with the validation row
-    val_rows = [r for r in rows(a) if r["phase"] == "val"]
+    val_rows = [r for r in read_log(a, timing=False) if r["phase"] == "val"]
     kept = sorted((a / "checkpoints").glob("rl_*.pt"))
     assert [p.name for p in kept] == [f"rl_{int(r['episodes']):06d}.pt" for r in val_rows]
     for p, r in zip(kept, val_rows, strict=True):

@@ -103,30 +103,23 @@ def train_run(run: SweepRun) -> dict[str, Any]:
 
 
 def _last_wall(out: Path) -> float:
-    rows = _rows(out)
+    from heronav.train.trainer import read_log
+
+    rows = read_log(out)
     return float(rows[-1]["wall_s"]) if rows else 0.0
-
-
-def _rows(out: Path) -> list[dict[str, str]]:
-    import csv
-
-    log = out / "log.csv"
-    if not log.is_file():
-        return []
-    with log.open(newline="") as f:
-        return list(csv.DictReader(f))
 
 
 def status(runs: list[SweepRun]) -> list[dict[str, Any]]:
     """One row per run: ``state`` (finished, running/stopped, not started), RL episodes done of
     the config's, the last validation SR and an ETA (s) from the run's pace so far."""
     from heronav.train.config import PolicyTrainConfig
+    from heronav.train.trainer import read_log
 
     out = []
     for r in runs:
         cfg = PolicyTrainConfig.from_yaml(r.config)
         total = cfg.il.episodes + cfg.rl.episodes
-        rows = _rows(Path(r.out))
+        rows = read_log(r.out) if (Path(r.out) / "log.csv").is_file() else []
         done_ep = 0
         last_sr = None
         wall = 0.0

@@ -59,6 +59,15 @@ LOG_FIELDS = (
 )
 """Columns of ``log.csv`` (one row per collection round, IL fit and validation)."""
 
+
+def read_log(out: str | Path, *, timing: bool = True) -> list[dict[str, str]]:
+    """The rows of the run directory ``out``'s ``log.csv`` (:data:`LOG_FIELDS`);
+    ``timing=False`` leaves out ``wall_s``, what differs between two runs of the same
+    computation."""
+    with (Path(out) / "log.csv").open(newline="") as f:
+        return [{k: v for k, v in r.items() if timing or k != "wall_s"} for r in csv.DictReader(f)]
+
+
 IL_SEED_OFFSET = 150_000
 """Imitation episode ``k`` of training seed ``s`` uses seed ``200,000 s + 150,000 + k``."""
 
