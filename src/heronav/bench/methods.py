@@ -19,14 +19,13 @@ from pathlib import Path
 
 from heronav.bench.runners import MethodSpec
 from heronav.policies.graph_policy import DISPLAY, METHODS
+from heronav.train.config import RUNS_DIR, run_dir
 
 BASELINES: tuple[str, ...] = METHODS
 """The graph baselines of the tables (RGL, SG-D3QN, IR-RE3)."""
 
 SEEDS: tuple[int, ...] = (0, 1, 2)
 """Training seeds of every learned method."""
-RUNS_DIR: str = "runs/hero"
-"""Where ``heronav train`` writes its runs (``<config stem>-s<seed>/best.pt``)."""
 
 
 @dataclass(frozen=True)
@@ -73,7 +72,7 @@ def _hero_runs(setting: str, stem: str, runs_dir: Path, kind: str = "hero") -> t
     shipped = _SHIPPED.get((setting, stem))
     out = []
     for seed in SEEDS:
-        path = runs_dir / f"{stem}-s{seed}" / "best.pt"
+        path = run_dir(runs_dir, stem, seed) / "best.pt"
         if not path.is_file() and shipped is not None and shipped[1] == seed:
             path = WEIGHTS_DIR / shipped[0]
         if path.is_file():

@@ -6,7 +6,6 @@ Torch and the trainer are imported inside the handler so that building the parse
 from __future__ import annotations
 
 import argparse
-import errno
 import json
 from pathlib import Path
 
@@ -32,8 +31,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     s.add_argument("--config", nargs="+", required=True, help="PolicyTrainConfig YAMLs")
     s.add_argument("--seeds", nargs="+", type=nonnegative_int, default=[0, 1, 2])
-    s.add_argument("--out", default="runs/hero",
-                   help="runs root: OUT/<config name>-s<seed> (bench tables --runs)")  # fmt: skip
+    s.add_argument("--out", default=None,
+                   help="runs root: OUT/<config name>-s<seed> (default runs/hero)")  # fmt: skip
     s.add_argument("--backend", choices=["serial", "process", "ray"], default="serial")
     s.add_argument("--workers", type=positive_int, default=1,
                    help="runs at once (processes, or the local Ray instance's CPUs)")  # fmt: skip
@@ -50,20 +49,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 @command
 def run_train(args: argparse.Namespace) -> int:
     """Train; print the last validation summary as JSON (an input error: one line, status 2)."""
-    from heronav.train.config import PolicyTrainConfig
+    from heronav.train.config import RUNS_DIR, run_config, run_dir
     from heronav.train.trainer import Trainer
 
-    path = Path(args.config)
-    if not path.is_file():
-        raise FileNotFoundError(
-            errno.ENOENT, "no such file (--config: a PolicyTrainConfig YAML)", str(path)
-        )
-    cfg = PolicyTrainConfig.from_yaml(path)
-    if args.seed is not None:
-        cfg = cfg.replace(seed=args.seed)
-    if args.device is not None:
-        cfg = cfg.replace(device=args.device)
-    out = Path(args.out) if args.out else Path("runs/hero") / f"{path.stem}-s{cfg.seed}"
+    cfg = run_config(args.config, seed=args.seed, device=args.device)
+    out = Path(args.out) if args.out else run_dir(RUNS_DIR, args.config, cfg.seed)
     summary = Trainer(cfg, out).run(resume=args.resume, progress=not args.no_progress)
     if summary is not None:
         keys = ("sr", "cp", "co", "timeout", "ar", "episodes")
@@ -75,9 +65,10 @@ def run_train(args: argparse.Namespace) -> int:
 @command
 def run_sweep(args: argparse.Namespace) -> int:
     """Run (or continue) a sweep, or print its progress view (``--status``)."""
+    from heronav.train.config import RUNS_DIR
     from heronav.train.sweep import format_status, plan, status, sweep
 
-    runs = plan(args.config, args.seeds, args.out, device=args.device)
+    runs = plan(args.config, args.seeds, args.out or RUNS_DIR, device=args.device)
     if args.status:
         print(format_status(status(runs)))
         return 0

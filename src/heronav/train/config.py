@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import errno
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Literal
 
 from heronav.common.config import ConfigBase, ConfigError, bounded
@@ -131,6 +133,35 @@ class PolicyTrainConfig(ConfigBase):
         if self.il.expert != "auto":
             return self.il.expert
         return "orca" if self.env.scenario.kind == "crowd" else "planner"
+
+
+RUNS_DIR: str = "runs/hero"
+"""Where ``heronav train`` and ``heronav sweep`` write their runs by default, and ``heronav bench
+tables`` reads them."""
+
+
+def run_dir(root: str | Path, config: str | Path, seed: int) -> Path:
+    """The directory of the run of config file ``config`` (its name) and ``seed`` under
+    ``root``: ``<root>/<config name>-s<seed>``."""
+    return Path(root) / f"{Path(config).stem}-s{seed}"
+
+
+def run_config(
+    path: str | Path, *, seed: int | None = None, device: str | None = None
+) -> PolicyTrainConfig:
+    """The training config of the YAML file ``path`` with a command line's overrides; a
+    missing file is an error naming it."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(
+            errno.ENOENT, "no such file (--config: a PolicyTrainConfig YAML)", str(path)
+        )
+    cfg = PolicyTrainConfig.from_yaml(path)
+    if seed is not None:
+        cfg = cfg.replace(seed=seed)
+    if device is not None:
+        cfg = cfg.replace(device=device)
+    return cfg
 
 
 TrainConfig = PolicyTrainConfig

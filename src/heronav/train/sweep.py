@@ -54,16 +54,13 @@ def plan(
 ) -> list[SweepRun]:
     """The runs of a sweep, configs outer, seeds inner (each config is read here, so that a bad
     one fails before any run starts)."""
-    from heronav.train.config import PolicyTrainConfig
+    from heronav.train.config import run_config, run_dir
 
     runs = []
     for c in configs:
-        path = Path(c)
-        if not path.is_file():
-            raise FileNotFoundError(f"{path}: no such file (--config: a PolicyTrainConfig YAML)")
-        PolicyTrainConfig.from_yaml(path)
+        run_config(c)
         for s in seeds:
-            runs.append(SweepRun(str(path), int(s), str(Path(out) / f"{path.stem}-s{s}"), device))
+            runs.append(SweepRun(str(c), int(s), str(run_dir(out, c, s)), device))
     return runs
 
 
@@ -71,16 +68,14 @@ def train_run(run: SweepRun) -> dict[str, Any]:
     """Train (or continue, or skip when finished) one run; returns its ``finished.json``."""
     import torch
 
-    from heronav.train.config import PolicyTrainConfig
+    from heronav.train.config import run_config
     from heronav.train.trainer import Trainer
 
     out = Path(run.out)
     done = out / FINISHED
     if done.is_file():
         return json.loads(done.read_text())
-    cfg = PolicyTrainConfig.from_yaml(run.config).replace(seed=run.seed)
-    if run.device is not None:
-        cfg = cfg.replace(device=run.device)
+    cfg = run_config(run.config, seed=run.seed, device=run.device)
     out.mkdir(parents=True, exist_ok=True)
     (out / "worker.pid").write_text(str(os.getpid()))
     torch.set_num_threads(cfg.threads)
