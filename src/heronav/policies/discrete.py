@@ -10,7 +10,18 @@ from typing import Any
 import numpy as np
 
 from heronav.envs.observations import Observer
-from heronav.sim import EnvConfig, Simulator, WorldState, action_table, kernel_params
+from heronav.sim import (
+    OUTCOME_RUNNING,
+    OUTCOME_TIMEOUT,
+    ActionResults,
+    EnvConfig,
+    Simulator,
+    StepInputs,
+    WorldState,
+    action_table,
+    evaluate_actions,
+    kernel_params,
+)
 
 
 def visible_order(mask: np.ndarray) -> np.ndarray:
@@ -84,6 +95,40 @@ class ActionSetPolicy:
         """Carry the observed state into the policy's memory where it has one (HERO's GRU);
         called where another policy acts for it (an imitation expert). Nothing here."""
         return None
+
+    def transition(
+        self,
+        sim: Simulator,
+        pos: np.ndarray,
+        theta: np.ndarray,
+        goal: np.ndarray,
+        t: np.ndarray,
+        q0: np.ndarray,
+        q1: np.ndarray,
+        active: np.ndarray,
+        layout: np.ndarray,
+        *,
+        timeout_terminal: bool,
+    ) -> tuple[ActionResults, np.ndarray]:
+        """Every action of ``B`` robots (poses ``pos (B, 2)``, ``theta``, goals, steps ``t``,
+        layouts) one step ahead, through the env's transition
+        (:func:`heronav.sim.evaluate_actions`), the pedestrians ``active (B, N)`` moving from
+        ``q0`` to ``q1 (B, N, 2)``: the results and ``(B, A)`` which steps take no bootstrap
+        (a collision or the goal, and the step limit with ``timeout_terminal``)."""
+        f64 = np.float64
+        b, n = q0.shape[:2]
+        out = ActionResults.empty(b, self.table.shape[0])
+        c = np.ascontiguousarray
+        inp = StepInputs(
+            c(pos, f64), c(theta, f64), c(goal, f64), c(t), np.full(b, self.env_cfg.robot.radius_m),
+            c(q0, f64), c(q1, f64), np.full((b, n), self.env_cfg.crowd.radius_m), c(active),
+            sim.segments, sim.segment_offsets, c(layout),
+        )  # fmt: skip
+        evaluate_actions(self._par, self.table, inp, out)
+        terminal = out.outcome != OUTCOME_RUNNING
+        if not timeout_terminal:
+            terminal &= out.outcome != OUTCOME_TIMEOUT
+        return out, terminal
 
     def action_index(self, params: np.ndarray) -> np.ndarray:
         """``(E,)`` the action of the set nearest to each of the parameters ``(E, 2)``

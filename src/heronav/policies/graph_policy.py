@@ -39,15 +39,10 @@ from heronav.common.config import ConfigBase, bounded
 from heronav.layouts import NUM_CATEGORIES
 from heronav.policies.discrete import ActionSetPolicy, visible_order
 from heronav.sim import (
-    OUTCOME_RUNNING,
-    OUTCOME_TIMEOUT,
-    ActionResults,
     EnvConfig,
     Simulator,
-    StepInputs,
     WorldState,
     action_table,
-    evaluate_actions,
 )
 
 METHODS: tuple[str, ...] = ("rgl", "sg-d3qn", "ir-re3")
@@ -474,25 +469,10 @@ class GraphPolicy(ActionSetPolicy):
         q0 = nodes.pos[:, None] + nodes.humans[..., :2].numpy().astype(np.float64)
         q1 = nodes.pos[:, None] + nxt[..., :2].numpy().astype(np.float64)
         n = q0.shape[1]
-        out = ActionResults.empty(b, a)
-        inp = StepInputs(
-            np.ascontiguousarray(nodes.pos),
-            np.ascontiguousarray(nodes.theta),
-            np.ascontiguousarray(state.robot_goal[nodes.env]),
-            np.ascontiguousarray(nodes.t),
-            np.full(b, self.env_cfg.robot.radius_m),
-            np.ascontiguousarray(q0),
-            np.ascontiguousarray(q1),
-            np.full((b, n), self.env_cfg.crowd.radius_m),
-            nodes.mask.numpy(),
-            sim.segments,
-            sim.segment_offsets,
-            np.ascontiguousarray(state.layout[nodes.env]),
-        )
-        evaluate_actions(self._par, self.table, inp, out)
-        terminal = out.outcome != OUTCOME_RUNNING
-        if not self.cfg.timeout_terminal:
-            terminal &= out.outcome != OUTCOME_TIMEOUT
+        out, terminal = self.transition(
+            sim, nodes.pos, nodes.theta, state.robot_goal[nodes.env], nodes.t, q0, q1,
+            nodes.mask.numpy(), state.layout[nodes.env], timeout_terminal=self.cfg.timeout_terminal,
+        )  # fmt: skip
         f32 = torch.float32
         goal = state.robot_goal[nodes.env][:, None]
         rb = self.env_cfg.robot

@@ -44,14 +44,9 @@ from heronav.policies.hero_model import HeroModel
 from heronav.policies.hero_net import Candidates
 from heronav.predict import Predictor
 from heronav.sim import (
-    OUTCOME_RUNNING,
-    OUTCOME_TIMEOUT,
-    ActionResults,
     EnvConfig,
     Simulator,
-    StepInputs,
     WorldState,
-    evaluate_actions,
     pedestrian_futures,
 )
 
@@ -309,31 +304,15 @@ class HeroPolicy(ActionSetPolicy):
         """Every action of every env one step ahead, through the env's transition
         (:func:`heronav.sim.evaluate_actions`) against the predicted pedestrians (visible ones,
         the first two positions of ``o.futures``) and the layout's obstacle segments."""
-        e, a = state.n_env, self.table.shape[0]
         fut = o.futures.numpy()
-        q0 = np.ascontiguousarray(fut[:, :, 0], dtype=np.float64)
-        q1 = np.ascontiguousarray(fut[:, :, 1], dtype=np.float64)
-        out = ActionResults.empty(e, a)
-        inp = StepInputs(
-            state.robot_pos,
-            state.robot_theta,
-            state.robot_goal,
-            state.t,
-            np.full(e, self.env_cfg.robot.radius_m),
-            q0,
-            q1,
-            np.full(q0.shape[:2], self.env_cfg.crowd.radius_m),
-            o.current.mask.numpy(),
-            sim.segments,
-            sim.segment_offsets,
-            state.layout,
+        out, terminal = self.transition(
+            sim, state.robot_pos, state.robot_theta, state.robot_goal, state.t, fut[:, :, 0],
+            fut[:, :, 1], o.current.mask.numpy(), state.layout,
+            timeout_terminal=self.cfg.timeout_terminal,
+        )  # fmt: skip
+        return Lookahead(
+            out.p1, out.vel, out.theta, out.reward, out.outcome, terminal, out.d_obst < 0
         )
-        evaluate_actions(self._par, self.table, inp, out)
-        outcome = out.outcome
-        terminal = outcome != OUTCOME_RUNNING
-        if not self.cfg.timeout_terminal:
-            terminal &= outcome != OUTCOME_TIMEOUT
-        return Lookahead(out.p1, out.vel, out.theta, out.reward, outcome, terminal, out.d_obst < 0)
 
     def candidates(self, state: WorldState, o: Observed, step: Lookahead) -> Candidates:
         """The 126 candidate next states of every env (network inputs) after ``step``."""
