@@ -495,6 +495,20 @@ def test_sweep_negative_seed(files, capsys):
     _argparse_error(err, "heronav sweep", "--seeds", "-1")
 
 
+def test_sweep_ship_without_choose(files, capsys):
+    code, err = _run(["sweep", "--config", files.empty, "--ship"], capsys)
+    assert code == 2
+    _error_line(err, "--ship", "only with --choose")
+
+
+def test_tables_corrupt_choice_file(tmp_path, capsys):
+    (tmp_path / "rgl-crowd-choice.json").write_text("{")
+    code, err = _run(["bench", "tables", "--table", "2", "--episodes", "1", "--runs",
+                      str(tmp_path), "--out", str(tmp_path / "t")], capsys)  # fmt: skip
+    assert code == 2
+    _error_line(err, "rgl-crowd-choice.json", "not a choice file")
+
+
 def test_eval_baseline_without_a_shipped_model(capsys):
     code, err = _run(["eval", "--policy", "rgl", "--episodes", "1"], capsys)
     assert code == 2

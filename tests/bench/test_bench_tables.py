@@ -136,8 +136,8 @@ def test_the_dataset_table_runs_the_crowd_models_on_the_recordings(bench_cache, 
     orca = next(line for line in scenes if line.startswith("| ORCA*-k |")).split(" | ")
     assert all(" / " in c for c in orca[2:])  # 6 episodes: scenes 0..4, eth twice
     rows = (tmp_path / "cells.csv").read_text().splitlines()[1:]
-    ok = [r.split(",")[3:6] for r in rows if ",ok," in r]
-    assert ok == [["ORCA*-k", "", "ok"], ["HERO-l", "1", "ok"]]
+    ok = [r.split(",")[3:7] for r in rows if ",ok," in r]  # method, seed, chosen, status
+    assert ok == [["ORCA*-k", "", "", "ok"], ["HERO-l", "1", "1", "ok"]]
     meta = json.loads((tmp_path / "tables.json").read_text())
     hero = next(r for r in meta["runs"] if r["method"] == "HERO-l" and r["kind"])
     assert hero["checkpoint"] == str(shipped_checkpoint("crowd", "l"))

@@ -13,6 +13,7 @@ import numpy as np
 from heronav.common.errors import nonnegative_int, positive_int
 from heronav.policies.orca_star import PLANNER_HORIZON_OBST_S
 from heronav.sim import EnvConfig, crowd_preset, dataset_preset
+from heronav.train.choice import CHOICE_EPISODES
 
 
 def _config(args: argparse.Namespace) -> EnvConfig:
@@ -159,6 +160,9 @@ def register(subparsers: Any) -> None:
                    help="only these methods (e.g. ORCA* HERO-k ceiling; default: all)")  # fmt: skip
     t.add_argument("--runs", default=None,
                    help="training runs: <config>-s<seed>/best.pt (default runs/hero)")  # fmt: skip
+    t.add_argument("--choose-episodes", type=nonnegative_int, default=CHOICE_EPISODES,
+                   help="validation episodes per seed that choose each learned method's "
+                        "shipped-slot seed among the runs (0: no new choice)")  # fmt: skip
     t.set_defaults(func=run_tables)
     b.set_defaults(func=lambda args: b.print_help() or 0)
 
@@ -198,6 +202,7 @@ def run_tables(args: argparse.Namespace) -> int:
         force=args.force,
         ray_address=args.ray_address,
         runs_dir=args.runs,
+        choose_episodes=args.choose_episodes,
         only=args.methods,
     )
     arguments = {"table": args.table, "episodes": episodes, "backend": args.backend,

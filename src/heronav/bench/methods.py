@@ -36,6 +36,14 @@ class Run:
     seed: int | None
     spec: MethodSpec | None
     missing: str = ""
+    chosen: bool = False
+    """The seed of the method's shipped slot, chosen on validation episodes only
+    (:mod:`heronav.train.choice`)."""
+
+    @property
+    def seed_label(self) -> str:
+        """The seed as the tables print it: ``1``, ``1*`` when chosen, empty when not learned."""
+        return "" if self.seed is None else f"{self.seed}{'*' if self.chosen else ''}"
 
 
 @dataclass(frozen=True)
@@ -47,6 +55,8 @@ class Method:
     learned: bool
     runs: tuple[Run, ...]
     note: str = ""
+    config: str = ""
+    """The learned method's training config name (``configs/<config>.yaml``)."""
 
     @property
     def label(self) -> str:
@@ -55,28 +65,24 @@ class Method:
         return f"{base} ({self.note})" if self.note else base
 
 
-_SHIPPED: dict[tuple[str, str], tuple[str, int]] = {
-    # (setting, config stem) -> (shipped file, the training seed it was chosen from)
-    ("crowd", "hero-l-crowd"): ("hero-l-crowd.pt", 1),
-    ("crowd+env", "hero-l-env"): ("hero-l-env.pt", 2),
-    ("crowd+env", "hero-g-env"): ("hero-g-env.pt", 1),
-}
-
-
-def _hero_runs(setting: str, stem: str, runs_dir: Path, kind: str = "hero") -> tuple[Run, ...]:
+def _hero_runs(stem: str, runs_dir: Path, kind: str = "hero") -> tuple[Run, ...]:
     """Runs of config ``configs/<stem>.yaml`` (a method of ``kind``: ``hero`` or a graph
     baseline): a trained ``best.pt`` of the seed under ``runs_dir``, else the shipped model
-    where it came from that seed, else missing."""
+    (``<stem>.pt``) where it came from that seed (the weights' manifest), else missing. The
+    chosen seed is that of the sweep's choice file under ``runs_dir``, else the shipped one."""
     from heronav.policies.hero_checkpoint import WEIGHTS_DIR
+    from heronav.train.choice import read_choice, shipped_seed
 
-    shipped = _SHIPPED.get((setting, stem))
+    shipped = shipped_seed(stem)
+    choice = read_choice(runs_dir, stem)
+    pick = choice["chosen"] if choice is not None else shipped
     out = []
     for seed in SEEDS:
         path = run_dir(runs_dir, stem, seed) / "best.pt"
-        if not path.is_file() and shipped is not None and shipped[1] == seed:
-            path = WEIGHTS_DIR / shipped[0]
+        if not path.is_file() and shipped == seed:
+            path = WEIGHTS_DIR / f"{stem}.pt"
         if path.is_file():
-            out.append(Run(seed, MethodSpec(kind, checkpoint=str(path))))
+            out.append(Run(seed, MethodSpec(kind, checkpoint=str(path)), chosen=seed == pick))
         else:
             cmd = f"heronav train --config configs/{stem}.yaml --seed {seed}"
             out.append(Run(seed, None, cmd))
@@ -95,32 +101,27 @@ def methods(setting: str, *, table: int, runs_dir: str | Path = RUNS_DIR) -> tup
         Method("planner", "k", False, (Run(None, MethodSpec("planner")),)),
     )
     ceiling = Method("ceiling", "", False, (Run(None, MethodSpec("clairvoyant")),), "clairvoyant")
+
+    def learned(name: str, suffix: str, stem: str, kind: str = "hero", note: str = "") -> Method:
+        return Method(name, suffix, True, _hero_runs(stem, runs_dir, kind), note, stem)
+
     if setting in ("crowd", "dataset"):
         # the recordings are open space: the crowd models, not retrained on them (paper Table 2)
-        hero = (Method("HERO", "l", True, _hero_runs("crowd", "hero-l-crowd", runs_dir)),)
+        hero = (learned("HERO", "l", "hero-l-crowd"),)
         suffixes = ("l",)
     else:
         hero = (
-            Method("HERO", "k", True, _hero_runs(setting, "hero-l-env", runs_dir), "local map"),
-            Method(
-                "HERO", "k", True, _hero_runs(setting, "hero-g-env", runs_dir), "cumulative map"
-            ),
+            learned("HERO", "k", "hero-l-env", note="local map"),
+            learned("HERO", "k", "hero-g-env", note="cumulative map"),
             _missing("HERO", "l", "retraining HERO under the v2 -l information set"),
             _missing("HERO", "g", "retraining HERO under the v2 -g information set"),
         )
         suffixes = ("l", "g")
     names = ("rgl",) if table == 2 else BASELINES
     if setting == "crowd+env":
-        base = tuple(
-            Method(DISPLAY[m], s, True, _hero_runs(setting, f"{m}-{s}-env", runs_dir, m))
-            for m in names
-            for s in suffixes
-        )
+        base = tuple(learned(DISPLAY[m], s, f"{m}-{s}-env", m) for m in names for s in suffixes)
     else:  # open space: the crowd models (no map)
-        base = tuple(
-            Method(DISPLAY[m], "", True, _hero_runs("crowd", f"{m}-crowd", runs_dir, m))
-            for m in names
-        )
+        base = tuple(learned(DISPLAY[m], "", f"{m}-crowd", m) for m in names)
     if table == 2:
         return (classical[0], *base, *hero, ceiling)
     return (*classical, *base, *hero, ceiling)

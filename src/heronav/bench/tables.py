@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from heronav.bench import cells as cache
-from heronav.bench.methods import Method, Run, methods
+from heronav.bench.methods import SEEDS, Method, Run, methods
 from heronav.bench.protocol import (
     EPISODES,
     SPLIT,
@@ -43,6 +43,7 @@ from heronav.bench.runners import CHUNK_EPISODES, Chunk, MethodSpec, run_episode
 from heronav.common.errors import UserInputError
 from heronav.common.files import write_atomic
 from heronav.evaluation.metrics import summarize
+from heronav.train.config import run_dir
 
 CSV_COLUMNS: tuple[str, ...] = (
     "table",
@@ -50,6 +51,7 @@ CSV_COLUMNS: tuple[str, ...] = (
     "density",
     "method",
     "seed",
+    "chosen",
     "status",
     "episodes",
     "sr",
@@ -125,16 +127,22 @@ def compute(
     runs_dir: str | Path | None = None,
     only: Sequence[str] | None = None,
     progress: bool = True,
+    choose_episodes: int = 0,
     log=print,
 ) -> list[RunResult]:
     """Every run of every cell of ``tables``, from the cache or computed (``force``: always
     computed). A cell is computed once even where two tables share it. ``only``: keep the
-    methods whose name (``HERO``), name and suffix (``HERO-k``) or label is listed."""
+    methods whose name (``HERO``), name and suffix (``HERO-k``) or label is listed.
+    ``choose_episodes``: first choose the seed of each learned method's shipped slot among its
+    runs under ``runs_dir`` on that many validation episodes (:func:`heronav.train.choice.
+    choose`; 0: the choice files already there, else the shipped models' seeds)."""
     if only is not None:
         _check_methods(only, tables, runs_dir)
     results: list[RunResult] = []
     memo: dict[str, tuple[list[dict[str, Any]], str, float]] = {}
     kw = {} if runs_dir is None else {"runs_dir": runs_dir}
+    if choose_episodes:
+        _choose_seeds(tables, kw, only, choose_episodes, backend, workers, log)
     for t in tables:
         for cell in table_cells(t):
             if not cell.available:
@@ -163,6 +171,29 @@ def compute(
                     memo[key] = (res.rows, res.source, res.seconds)
     _score(results)
     return results
+
+
+def _choose_seeds(tables, kw, only, episodes: int, backend: str, workers: int, log) -> None:
+    """:func:`heronav.train.choice.choose` for every learned method of ``tables`` with a trained
+    run under the runs directory (its scores are cached beside the checkpoints)."""
+    from heronav.train.choice import choose
+    from heronav.train.config import RUNS_DIR
+
+    root = Path(kw.get("runs_dir", RUNS_DIR))
+    done: set[str] = set()
+    for t in tables:
+        for cell in table_cells(t):
+            if not cell.available:
+                continue
+            for m in methods(cell.setting, table=t, **kw):
+                if not m.config or m.config in done or (only and not _names(m) & set(only)):
+                    continue
+                done.add(m.config)
+                trained = [r for r in m.runs if r.seed is not None and
+                           (run_dir(root, m.config, r.seed) / "best.pt").is_file()]  # fmt: skip
+                if trained:
+                    choose(f"configs/{m.config}.yaml", list(SEEDS), root, episodes=episodes,
+                           backend=backend, workers=workers, echo=log)  # fmt: skip
 
 
 def _run_cached(
@@ -292,6 +323,7 @@ def csv_rows(results: Sequence[RunResult]) -> list[dict[str, str]]:
                 "density": "" if r.cell.density is None else f"{r.cell.density:g}",
                 "method": r.method.label if r.cell.available else "",
                 "seed": "" if r.run.seed is None else str(r.run.seed),
+                "chosen": "1" if r.run.chosen else "",
                 "status": status,
                 "episodes": str(s.get("episodes", "")),
                 **{k: _fmt(s.get(k)) for k in ("sr", "sr_low", "sr_high", "co", "cp", "timeout")},
@@ -337,7 +369,9 @@ def markdown(results: Sequence[RunResult], episodes: int) -> str:
         "2,000,000, test layouts). SR with its Wilson 95% interval; SR/ceil.: SR over the "
         "clairvoyant robot's SR on the same episodes; p: exact McNemar against HERO of the "
         "same suffix, paired over the episodes. Suffixes: -l window only, -g observed map, "
-        "-k whole layout known in advance.",
+        "-k whole layout known in advance. A seed marked * is the one of the method's shipped "
+        "slot, chosen on validation episodes only (`heronav sweep --choose`, or the shipped "
+        "model's seed).",
     ]
     tables = sorted({r.table for r in results})
     if 1 in tables:
@@ -404,8 +438,7 @@ def per_scene(group: Sequence[RunResult]) -> list[str]:
             vals.append(
                 f"{sm['sr']:.3f} [{sm['sr_low']:.3f}, {sm['sr_high']:.3f}] / {sm['cp']:.3f}"
             )
-        seed = "" if r.run.seed is None else str(r.run.seed)
-        out.append(f"| {r.method.label} | {seed} | " + " | ".join(vals) + " |")
+        out.append(f"| {r.method.label} | {r.run.seed_label} | " + " | ".join(vals) + " |")
     return out
 
 
@@ -416,7 +449,7 @@ def overview(results: Sequence[RunResult]) -> list[str]:
     runs: dict[str, dict[str, RunResult]] = {}
     for r in results:
         if r.table == 1 and r.rows:
-            lab = r.method.label + ("" if r.run.seed is None else f", seed {r.run.seed}")
+            lab = r.method.label + ("" if r.run.seed is None else f", seed {r.run.seed_label}")
             runs.setdefault(lab, {})[r.cell.label] = r
     if not runs:
         return ["No run of Table 1 was computed."]
@@ -457,7 +490,7 @@ def _md_row(label: str, r: RunResult) -> str:
     ci = f"{s['sr']:.3f} [{s['sr_low']:.3f}, {s['sr_high']:.3f}]"
     cols = [
         label,
-        "" if r.run.seed is None else str(r.run.seed),
+        r.run.seed_label,
         ci,
         *(_fmt(s[k]) for k in ("co", "cp", "timeout")),
         _fmt(s["as"], 2),
@@ -499,6 +532,7 @@ def metadata(results: Sequence[RunResult], args: dict[str, Any]) -> dict[str, An
                 "cell": r.cell.label,
                 "method": r.method.label,
                 "seed": r.run.seed,
+                "chosen": r.run.chosen,
                 "kind": None if r.run.spec is None else r.run.spec.kind,
                 "checkpoint": None if r.run.spec is None else r.run.spec.checkpoint,
                 "checkpoint_sha256": r.extra.get("checkpoint_sha256") or None,

@@ -10,6 +10,7 @@ import json
 from pathlib import Path
 
 from heronav.common.errors import command, nonnegative_int, positive_int
+from heronav.train.choice import CHOICE_EPISODES
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -43,6 +44,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     s.add_argument("--device", choices=["auto", "cpu", "cuda"], default=None,
                    help="override every config's device")  # fmt: skip
     s.add_argument("--status", action="store_true", help="print the progress view and exit")
+    s.add_argument("--choose", action="store_true",
+                   help="after training: choose each config's seed for the shipped slot on "
+                        "validation episodes (OUT/<config name>-choice.json)")  # fmt: skip
+    s.add_argument("--choose-episodes", type=positive_int, default=CHOICE_EPISODES,
+                   help="validation episodes per seed for --choose")  # fmt: skip
+    s.add_argument("--ship", action="store_true",
+                   help="with --choose: copy each chosen best.pt into the package's weights "
+                        "(<config name>.pt, recorded in weights/shipped.json)")  # fmt: skip
     s.set_defaults(func=run_sweep)
 
 
@@ -68,10 +77,21 @@ def run_sweep(args: argparse.Namespace) -> int:
     from heronav.train.config import RUNS_DIR
     from heronav.train.sweep import format_status, plan, status, sweep
 
+    if args.ship and not args.choose:
+        raise SystemExit("--ship: only with --choose (the seed to ship is the choice's)")
     runs = plan(args.config, args.seeds, args.out or RUNS_DIR, device=args.device)
     if args.status:
         print(format_status(status(runs)))
         return 0
     sweep(runs, backend=args.backend, workers=args.workers, ray_address=args.ray_address,
           retries=args.retries, gpus=args.gpus)  # fmt: skip
+    if args.choose:
+        from heronav.train.choice import choose, ship
+
+        backend = "process" if args.backend == "process" else "serial"
+        for config in args.config:
+            picked = choose(config, args.seeds, args.out or RUNS_DIR, backend=backend,
+                            workers=args.workers, episodes=args.choose_episodes)  # fmt: skip
+            if args.ship:
+                print(f"shipped {ship(picked)}")
     return 0
