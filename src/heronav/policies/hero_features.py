@@ -167,26 +167,45 @@ def make_candidates(
     center: torch.Tensor,
     maps: torch.Tensor | None,
     goal_dist: np.ndarray | None = None,
+    frame: np.ndarray | None = None,
     **radii: Any,
 ) -> Candidates:
     """:class:`Candidates` of ``A`` poses per env, the map window centred at ``center [E, 2]``
-    (``goal_dist``: as :func:`node_inputs`)."""
+    (``goal_dist``: as :func:`node_inputs`).
+
+    ``frame [E]`` (radians, or None for zeros) is the angle of the map channel's frame against
+    the world's axes: its world-frame inputs (the poses' offsets from the window centre, their
+    goal-frame angles and the goal's position) are expressed in axes turned by ``frame``. The
+    window itself is not turned, so only an env whose window is the same in every orientation
+    (open space) may have a non-zero frame (:meth:`heronav.policies.lookahead.HeroPolicy.
+    episode_frames`)."""
     robot, humans, node_pos, angle = node_inputs(
         pos, vel, theta, t_frac, goal, traj, mask, goal_dist=goal_dist, **radii
     )
     adj = np.empty((*node_pos.shape[:-1], node_pos.shape[-2]), np.float32)
     _adjacency_kernel(node_pos.numpy(), mask.numpy(), MIN_EDGE_DISTANCE_M, adj)
+    offset, goal_rel = pos - center[:, None, :], goal - center
+    if frame is not None and np.any(frame != 0.0):
+        phi = torch.as_tensor(frame, dtype=pos.dtype)
+        offset, goal_rel = _turn(offset, -phi[:, None]), _turn(goal_rel, -phi)
+        angle = angle - phi[:, None]
     return Candidates(
         robot=robot,
         humans=humans,
         node_pos=node_pos,
         mask=mask,
-        offset=pos - center[:, None, :],
+        offset=offset,
         angle=angle,
-        goal_rel=goal - center,
+        goal_rel=goal_rel,
         maps=maps,
         adj=torch.from_numpy(adj),
     )
+
+
+def _turn(v: torch.Tensor, phi: torch.Tensor) -> torch.Tensor:
+    """Vectors ``v [..., 2]`` turned by ``phi`` (broadcast over ``v``'s leading axes)."""
+    c, s = torch.cos(phi), torch.sin(phi)
+    return torch.stack((c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]), dim=-1)
 
 
 @njit(cache=True)
