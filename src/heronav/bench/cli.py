@@ -164,6 +164,19 @@ def register(subparsers: Any) -> None:
                    help="validation episodes per seed that choose each learned method's "
                         "shipped-slot seed among the runs (0: no new choice)")  # fmt: skip
     t.set_defaults(func=run_tables)
+    f = bsub.add_parser(
+        "failures", help="a method's failed episodes by cause, against the clairvoyant robot"
+    )
+    f.add_argument("--table", choices=["1", "2", "3", "all"], default="all")
+    f.add_argument("--episodes", type=positive_int, default=None,
+                   help="test episodes per cell (default: the protocol's 1,000)")  # fmt: skip
+    _add_runner(f)
+    f.add_argument("--methods", nargs="+", required=True,
+                   help="methods to split (the ceiling is added), e.g. HERO-k ORCA*")  # fmt: skip
+    f.add_argument("--runs", default=None,
+                   help="training runs: <config>-s<seed>/best.pt (default runs/hero)")  # fmt: skip
+    f.add_argument("--out", default="results", help="folder for failures.md, failures.csv")
+    f.set_defaults(func=run_failures)
     b.set_defaults(func=lambda args: b.print_help() or 0)
 
     d = subparsers.add_parser("demo", help="shipped models and baselines on the crowd test seeds")
@@ -212,6 +225,30 @@ def run_tables(args: argparse.Namespace) -> int:
     cached = sum(r.source == "cache" for r in results)
     computed = sum(r.source == "computed" for r in results)
     print(f"runs: {computed} computed, {cached} from the cache")
+    return 0
+
+
+def run_failures(args: argparse.Namespace) -> int:
+    """``heronav bench failures``: the tables' rows of the methods and the ceiling (from the
+    cache or computed), each failure's cause and the ceiling's outcome in the same episode."""
+    from heronav.bench import failures, tables
+    from heronav.bench.protocol import EPISODES
+
+    which = [1, 2, 3] if args.table == "all" else [int(args.table)]
+    results = tables.compute(
+        which,
+        episodes=EPISODES if args.episodes is None else int(args.episodes),
+        backend=args.backend,
+        workers=args.workers,
+        chunk=args.chunk,
+        ray_address=args.ray_address,
+        runs_dir=args.runs,
+        only=[*args.methods, "ceiling"],
+    )
+    records = failures.breakdown(results)
+    print(failures.markdown(records), end="")
+    for path in failures.write(records, Path(args.out)):
+        print(f"wrote {path}")
     return 0
 
 

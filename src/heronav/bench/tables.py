@@ -415,11 +415,18 @@ def markdown(results: Sequence[RunResult], episodes: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def per_scene(group: Sequence[RunResult]) -> list[str]:
-    """The ``dataset`` cell's runs split by scene (episode ``k`` replays the scene of
-    :func:`~heronav.evaluation.runner.episode_layout`, ``k mod 5``): ``SR [95% CI] / CP`` per
-    scene, the markdown lines."""
+def episode_scene(episode: int) -> str:
+    """The recording's scene of the ``dataset`` cell's episode ``episode`` (it replays the scene
+    of :func:`~heronav.evaluation.runner.episode_layout`, ``k mod 5``)."""
     from heronav.evaluation.runner import episode_layout
+    from heronav.sim.replay import SCENES
+
+    return SCENES[episode_layout(int(episode), len(SCENES))]
+
+
+def per_scene(group: Sequence[RunResult]) -> list[str]:
+    """The ``dataset`` cell's runs split by scene (:func:`episode_scene`): ``SR [95% CI] / CP``
+    per scene, the markdown lines."""
     from heronav.sim.replay import SCENES
 
     have = [r for r in group if r.rows]
@@ -429,8 +436,8 @@ def per_scene(group: Sequence[RunResult]) -> list[str]:
     out = ["", "Per scene, SR [95% CI] / CP:", "", head, "|---" * (2 + len(SCENES)) + "|"]
     for r in have:
         vals = []
-        for i in range(len(SCENES)):
-            rows = [x for x in r.rows or [] if episode_layout(int(x["episode"]), len(SCENES)) == i]
+        for scene in SCENES:
+            rows = [x for x in r.rows or [] if episode_scene(x["episode"]) == scene]
             if not rows:
                 vals.append("")
                 continue
