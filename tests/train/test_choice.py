@@ -4,14 +4,14 @@ cache, shipping into a weights directory, and the tables' mark on the chosen see
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
+from test_sweep import _configs  # the sweep test's tiny configs (tests/train)
 
 import heronav.bench.runners as runners
 from heronav.bench.methods import methods
-from heronav.sim import crowd_preset
 from heronav.train import choice
-from heronav.train.config import ILConfig, PolicyTrainConfig, RLConfig
 from heronav.train.sweep import plan, sweep
 
 
@@ -28,26 +28,9 @@ def test_rule_takes_the_highest_sr_then_ar_then_the_lowest_seed():
 
 @pytest.fixture(scope="module")
 def two_runs(tmp_path_factory):
-    """Two seeds of a tiny HERO config, trained (a few seconds each)."""
+    """Two seeds of the sweep test's tiny HERO config, trained (a few seconds each)."""
     root = tmp_path_factory.mktemp("choice")
-    env = crowd_preset(3).replace(action="discrete", max_steps=15)
-    cfg = PolicyTrainConfig(
-        env=env,
-        hero={"map_source": "none"},
-        il=ILConfig(episodes=4, updates=10),
-        rl=RLConfig(
-            episodes=8,
-            n_env=4,
-            val_every=4,
-            val_episodes=4,
-            buffer=1000,
-            batch_size=8,
-            updates_per_step=0.2,
-        ),  # fmt: skip
-        threads=1,
-    )
-    path = root / "tiny-hero-l-crowd.yaml"
-    cfg.to_yaml(path)
+    path = Path(_configs(root)[0])
     sweep(plan([str(path)], [0, 1], root / "runs"), echo=lambda *a: None)
     return path, root / "runs"
 
