@@ -154,3 +154,15 @@ def test_clairvoyant_demonstrations_follow_their_plans(tmp_path):
 def test_the_clairvoyant_expert_needs_layouts():
     with pytest.raises(ConfigError, match="clairvoyant"):
         _cfg().replace(il={"expert": "clairvoyant"})
+
+
+def test_validation_never_runs_on_the_training_split():
+    from heronav.sim import EnvConfig, crowd_preset, dataset_preset
+    from heronav.train.config import validation_env
+
+    assert validation_env(dataset_preset("all", "train")).scenario.split == "val"
+    assert validation_env(EnvConfig().replace(scenario={"split": "train"})).scenario.split == "val"
+    crowd = crowd_preset(5)
+    assert validation_env(crowd) == crowd
+    test = dataset_preset("all", "test")
+    assert validation_env(test) == test

@@ -76,7 +76,7 @@ def validation_score(
     when it was computed for the same checkpoint and episodes."""
     from heronav.bench.runners import MethodSpec, run_episodes
     from heronav.evaluation import summarize
-    from heronav.train.config import run_config
+    from heronav.train.config import run_config, validation_env
 
     run = Path(run)
     ckpt = run / "best.pt"
@@ -92,9 +92,7 @@ def validation_score(
         if all(kept.get(k) == v for k, v in key.items()) and "summary" in kept:
             return kept["summary"]
     cfg = run_config(config)
-    env = cfg.env
-    if env.scenario.kind == "crowd+env" and env.scenario.split == "train":
-        env = env.replace(scenario={"split": "val"})
+    env = validation_env(cfg.env)
     method = MethodSpec(cfg.method, checkpoint=str(ckpt))
     rows = run_episodes(method, env, "val", first, episodes, backend=backend, workers=workers)
     summary = {k: _plain(v) for k, v in summarize(rows).items()}

@@ -140,6 +140,15 @@ RUNS_DIR: str = "runs/hero"
 tables`` reads them."""
 
 
+def validation_env(env: EnvConfig) -> EnvConfig:
+    """The env of a run's validation episodes: a training env of the ``train`` split (layouts,
+    or the recordings' training cuts) validates on the ``val`` split, never on what it trains
+    on."""
+    if env.scenario.kind in ("crowd+env", "dataset") and env.scenario.split == "train":
+        return env.replace(scenario={"split": "val"})
+    return env
+
+
 def run_dir(root: str | Path, config: str | Path, seed: int) -> Path:
     """The directory of the run of config file ``config`` (its name) and ``seed`` under
     ``root``: ``<root>/<config name>-s<seed>``."""

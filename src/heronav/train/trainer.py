@@ -39,7 +39,7 @@ from heronav.policies.graph_checkpoint import save_graph_checkpoint
 from heronav.policies.graph_policy import GraphModel, GraphPolicy
 from heronav.policies.lookahead import HeroModel, HeroPolicy, save_checkpoint
 from heronav.sim import OUTCOMES, Simulator, continuous_to_params
-from heronav.train.config import PolicyTrainConfig
+from heronav.train.config import PolicyTrainConfig, validation_env
 from heronav.train.graph_update import graph_update
 from heronav.train.replay import GraphReplay, ReplayBuffer
 
@@ -312,9 +312,7 @@ class Trainer:
     # ------------------------------------------------------------------ validation
     def validate(self) -> dict[str, Any]:
         """SR and the other table columns on the fixed validation seeds (greedy policy)."""
-        cfg = self.env_cfg
-        if cfg.scenario.kind == "crowd+env" and cfg.scenario.split == "train":
-            cfg = cfg.replace(scenario={"split": "val"})
+        cfg = validation_env(self.env_cfg)
         self.sync()
         self.act_model.eval()
         rows = evaluate(
