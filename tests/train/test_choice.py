@@ -105,3 +105,18 @@ def test_a_corrupt_choice_file_is_an_error_naming_it(tmp_path):
     choice.choice_path(tmp_path, "rgl-crowd").write_text("{not json")
     with pytest.raises(ValueError, match="rgl-crowd-choice.json"):
         choice.read_choice(tmp_path, "rgl-crowd")
+
+
+def test_sweep_choose_and_ship_from_the_command_line(two_runs, tmp_path, monkeypatch, capsys):
+    from heronav.cli import main
+
+    config, out = two_runs
+    monkeypatch.setattr(choice, "_weights_dir", lambda: tmp_path)
+    code = main(["sweep", "--config", str(config), "--seeds", "0", "1", "--out", str(out),
+                 "--choose", "--choose-episodes", "6", "--ship"])  # fmt: skip
+    assert code == 0
+    printed = capsys.readouterr().out
+    picked = json.loads(choice.choice_path(out, config).read_text())
+    assert f"chosen seed {picked['chosen']}" in printed
+    assert f"shipped {tmp_path / (config.stem + '.pt')}" in printed
+    assert choice.shipped_seed(config, tmp_path) == picked["chosen"]
