@@ -510,6 +510,7 @@ def test_tables_corrupt_choice_file(tmp_path, capsys):
 
 
 def test_eval_baseline_without_a_shipped_model(capsys):
-    code, err = _run(["eval", "--policy", "rgl", "--episodes", "1"], capsys)
+    code, err = _run(["eval", "--policy", "rgl", "--scenario", "crowd+env", "--variant", "g",
+                      "--episodes", "1"], capsys)  # fmt: skip
     assert code == 2
-    _error_line(err, "no shipped rgl model for 'crowd'", "pass --checkpoint")
+    _error_line(err, "no shipped rgl model for 'crowd+env'", "pass --checkpoint")
