@@ -67,3 +67,51 @@ def test_the_crowd_setting_keeps_the_world_frame():
     venv.step(np.zeros((2, 2), np.float32))
     pol.observe(venv.sim, venv.state)
     assert np.array_equal(pol.frame, [0.5, 0.5])
+
+
+def test_turn_actions_undoes_the_turn_of_the_world():
+    """A world turned by k headings: its action (s, h) moves where the original's (s, h + k)
+    moves; turn_actions maps the turned world's scores back onto the original's actions."""
+    from heronav.policies.discrete import turn_actions, turn_state
+    from heronav.sim.actions import action_table
+
+    venv = HeroNavVectorEnv(2, crowd_preset(3).replace(action="continuous"))
+    venv.reset(seed=[0, 1])
+    turns = np.array([4, 21])
+    turned = turn_state(venv.state, turns)
+    # distances are kept
+    d0 = np.linalg.norm(venv.state.ped_pos - venv.state.robot_pos[:, None], axis=-1)
+    d1 = np.linalg.norm(turned.ped_pos - turned.robot_pos[:, None], axis=-1)
+    np.testing.assert_allclose(d1, d0, atol=1e-12)
+    table = action_table()
+    # a score per action: the x velocity each action gives in the turned world, mapped back,
+    # is the x velocity in the turned frame of the original world's action
+    for e, k in enumerate(turns):
+        a = -2 * np.pi / N_HEADINGS * k
+        rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+        q_turned = table[:, 0][None].repeat(2, 0)
+        back = turn_actions(q_turned, turns)[e]
+        np.testing.assert_allclose(back, (table @ rot.T)[:, 0], atol=1e-12)
+
+
+@pytest.mark.parametrize("method", ["sg-d3qn", "rgl"])
+def test_graph_baselines_score_a_turned_open_world_alike(method):
+    from heronav.policies.graph_checkpoint import shipped_graph_checkpoint
+
+    spec = MethodSpec(method, checkpoint=str(shipped_graph_checkpoint(method, "crowd", "l")))
+    pol, cfg = spec.build(crowd_preset(0))
+    cfg = cfg.replace(action="continuous")
+    k = 9
+    a = k * 2 * np.pi / N_HEADINGS
+    rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    start, goal = np.array([0.0, -4.0]), np.array([0.0, 4.0])
+    q0 = _q(pol, cfg, start, goal)
+    q1 = _q(pol, cfg, rot @ start, rot @ goal)
+    moved0 = q0[1:].reshape(N_SPEEDS, N_HEADINGS)
+    moved1 = np.roll(q1[1:].reshape(N_SPEEDS, N_HEADINGS), -k, axis=1)
+    # the search expands the top-scored actions: near ties may pick others after the turn's
+    # rounding, so the scores are compared where both searched, and the choice must agree
+    both = np.isfinite(moved0) & np.isfinite(moved1)
+    assert both.sum() >= 2  # RGL scores its w = 2 best actions, SG-D3QN its w = 10
+    np.testing.assert_allclose(moved1[both], moved0[both], atol=2e-4)
+    assert np.argmax(moved1) == np.argmax(moved0)

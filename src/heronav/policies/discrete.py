@@ -22,6 +22,7 @@ from heronav.sim import (
     evaluate_actions,
     kernel_params,
 )
+from heronav.sim.actions import N_HEADINGS, N_SPEEDS
 
 
 def visible_order(mask: np.ndarray) -> np.ndarray:
@@ -49,6 +50,38 @@ def nearest_action(table: np.ndarray, params: np.ndarray, scale: np.ndarray) -> 
     return np.argmin(d.sum(-1), axis=1)
 
 
+def turn_state(state: WorldState, turns: np.ndarray) -> WorldState:
+    """A copy of ``state`` with env ``e``'s world turned about the origin by ``turns[e]`` steps
+    of the action set's headings (``2 pi / 25`` each): positions, velocities, goals, waypoints,
+    histories and the heading. An open world turned so is the same world, with each action
+    ``(speed, heading h)`` of the original the action ``(speed, h - turns)`` of the turned."""
+    out = state.copy()
+    ang = -2 * np.pi / N_HEADINGS * np.asarray(turns, np.float64)
+    c, s = np.cos(ang), np.sin(ang)
+    for name in ("robot_pos", "robot_vel", "robot_goal", "ped_pos", "ped_vel", "ped_goal",
+                 "ped_wp", "ped_hist"):  # fmt: skip
+        v = getattr(out, name)
+        shape = (-1,) + (1,) * (v.ndim - 2)
+        cc, ss = c.reshape(shape), s.reshape(shape)
+        x, y = v[..., 0].copy(), v[..., 1].copy()
+        v[..., 0] = cc * x - ss * y
+        v[..., 1] = ss * x + cc * y
+    th = out.robot_theta + ang
+    out.robot_theta = np.arctan2(np.sin(th), np.cos(th))  # in (-pi, pi], as the env keeps it
+    return out
+
+
+def turn_actions(q: np.ndarray, turns: np.ndarray) -> np.ndarray:
+    """Scores ``(E, 126)`` of a turned world (:func:`turn_state`) as the original world's:
+    the heading axis of each speed rolled by ``turns`` (stop stays first)."""
+    out = q.copy()
+    e = q.shape[0]
+    grid = q[:, 1:].reshape(e, N_SPEEDS, N_HEADINGS)
+    idx = (np.arange(N_HEADINGS)[None, :] - np.asarray(turns)[:, None]) % N_HEADINGS
+    out[:, 1:] = np.take_along_axis(grid, idx[:, None, :], axis=2).reshape(e, -1)
+    return out
+
+
 class ActionSetPolicy:
     """A policy scoring the action set of ``E`` envs at once (:meth:`q_values`, the subclass's)
     and choosing by :meth:`act` (indices) or :meth:`actions` (continuous env actions, the
@@ -63,6 +96,7 @@ class ActionSetPolicy:
         self._observer: Observer | None = None
         self._sim: Simulator | None = None
         self.last_q: np.ndarray | None = None
+        self.frame = np.zeros(0)
 
     def observer(self, sim: Simulator) -> Observer:
         """The policy's own observer of ``sim`` (the env's observation model)."""
@@ -82,6 +116,26 @@ class ActionSetPolicy:
     def observe(self, sim: Simulator, state: WorldState) -> Any:
         """What a decision reads (the subclass's)."""
         raise NotImplementedError
+
+    def episode_frames(self, state: WorldState) -> np.ndarray:
+        """``(E,)`` each env's episode frame (radians), set at an episode's start (``t = 0``)
+        and kept through it (:attr:`frame`): in open space (no layout: a turned open world is
+        the same world) the start-to-goal direction less 90 degrees, so that the episode in
+        that frame goes straight ahead (+y), as every episode of the crowd setting does
+        (CrowdNav's go from ``(0, -r)`` to ``(0, r)``, where the frame is exactly 0); in a
+        layout 0. The learned policies were trained on those episodes and read some inputs in
+        world axes (HERO's map channel, the graph baselines' action indices), so they read
+        them in this frame (``docs/decisions.md`` "Open-space frame"). An env first seen
+        mid-episode keeps 0 until its next episode."""
+        e = state.n_env
+        if self.frame.shape[0] != e:
+            self.frame = np.zeros(e)
+        start = state.t == 0
+        if start.any():
+            g = state.robot_goal[start] - state.robot_pos[start]
+            turn = np.arctan2(g[:, 1], g[:, 0]) - np.pi / 2
+            self.frame[start] = np.where(state.layout[start] < 0, turn, 0.0)
+        return self.frame
 
     def q_values(self, sim: Simulator, state: WorldState, o: Any) -> np.ndarray:
         """``(E, A)`` scores of every action (``-inf``: not to be chosen)."""
@@ -129,6 +183,15 @@ class ActionSetPolicy:
         if not timeout_terminal:
             terminal &= out.outcome != OUTCOME_TIMEOUT
         return out, terminal
+
+    def heading_turns(self, state: WorldState) -> np.ndarray:
+        """``(E,)`` the episode frames (:meth:`episode_frames`) in whole steps of the action
+        set's headings (``2 pi / 25``; 0 for unicycle kinematics, whose actions turn with the
+        robot): a world turned by such a step maps every action onto another of the set."""
+        frame = self.episode_frames(state)
+        if self.env_cfg.robot.kinematics != "holonomic":
+            return np.zeros(frame.shape, np.int64)
+        return np.rint(frame / (2 * np.pi / N_HEADINGS)).astype(np.int64) % N_HEADINGS
 
     def action_index(self, params: np.ndarray) -> np.ndarray:
         """``(E,)`` the action of the set nearest to each of the parameters ``(E, 2)``

@@ -37,7 +37,7 @@ from torch import nn
 
 from heronav.common.config import ConfigBase, bounded
 from heronav.layouts import NUM_CATEGORIES
-from heronav.policies.discrete import ActionSetPolicy, visible_order
+from heronav.policies.discrete import ActionSetPolicy, turn_actions, turn_state, visible_order
 from heronav.sim import (
     EnvConfig,
     Simulator,
@@ -525,7 +525,23 @@ class GraphPolicy(ActionSetPolicy):
 
     # ---------------------------------------------------------------- decisions
     def q_values(self, sim: Simulator, state: WorldState, o: GraphObserved) -> np.ndarray:
-        """``(E, A)`` the planning rule's scores of every action (``-inf``: not a candidate)."""
+        """``(E, A)`` the planning rule's scores of every action (``-inf``: not a candidate).
+
+        In open space each env is scored in its episode frame (:meth:`heading_turns`): the
+        world turned so that the episode goes +y, to within half a heading step, as the crowd
+        setting's episodes all do, then the scores are mapped back onto the world's actions
+        (SG-D3QN's Q head indexes world-frame actions, RGL's value reads world-frame states;
+        trained on +y episodes only, both read any other direction as something else). The
+        crowd setting's turns are 0: nothing changes there."""
+        turns = self.heading_turns(state)
+        if not turns.any():
+            return self._q_values(sim, state, o)
+        turned = turn_state(state, turns)
+        q = self._q_values(sim, turned, self.observe(sim, turned))
+        self.last_allowed = turn_actions(self.last_allowed, turns)
+        return turn_actions(q, turns)
+
+    def _q_values(self, sim: Simulator, state: WorldState, o: GraphObserved) -> np.ndarray:
         if self.cfg.q_learning:
             from heronav.policies.sg_d3qn import plan
         else:

@@ -177,7 +177,7 @@ def make_candidates(
     the world's axes: its world-frame inputs (the poses' offsets from the window centre, their
     goal-frame angles and the goal's position) are expressed in axes turned by ``frame``. The
     window itself is not turned, so only an env whose window is the same in every orientation
-    (open space) may have a non-zero frame (:meth:`heronav.policies.lookahead.HeroPolicy.
+    (open space) may have a non-zero frame (:meth:`heronav.policies.discrete.ActionSetPolicy.
     episode_frames`)."""
     robot, humans, node_pos, angle = node_inputs(
         pos, vel, theta, t_frac, goal, traj, mask, goal_dist=goal_dist, **radii

@@ -139,7 +139,6 @@ class HeroPolicy(ActionSetPolicy):
             )
         self.hidden = torch.zeros(0, model.value.hidden_size)
         self.h_in = torch.zeros(0, model.value.hidden_size)
-        self.frame = np.zeros(0)
         self._goal_fields: dict[int, tuple[tuple[Any, ...], np.ndarray]] = {}
         self.last_obstacle_hit: np.ndarray | None = None
 
@@ -196,29 +195,6 @@ class HeroPolicy(ActionSetPolicy):
             **self._radii(),
         )
         return Observed(cur, futures, window, net_maps)
-
-    def episode_frames(self, state: WorldState) -> np.ndarray:
-        """``(E,)`` the angle of each env's map-channel frame (:func:`make_candidates`), set at
-        an episode's start (``t = 0``) and kept through it (:attr:`frame`).
-
-        In open space (no layout: every map window the same in every orientation) the frame is
-        the episode's start-to-goal direction less 90 degrees, so that the map channel sees the
-        goal straight ahead (+y) at the start, whatever the world's orientation: a rotated open
-        world is the same world, while the map channel's goal field and poses are read in world
-        axes. The crowd setting's episodes all go from ``(0, -r)`` to ``(0, r)`` (CrowdNav's), so
-        there the frame is exactly 0 and nothing changes; a replayed recording's episodes go in
-        any direction, and the crowd models, trained going +y, would read a goal field they never
-        saw (``docs/decisions.md`` "Open-space frame"). In a layout the frame is 0 (the window
-        is not turned). An env first seen mid-episode keeps 0 until its next episode."""
-        e = state.n_env
-        if self.frame.shape[0] != e:
-            self.frame = np.zeros(e)
-        start = state.t == 0
-        if start.any():
-            g = state.robot_goal[start] - state.robot_pos[start]
-            turn = np.arctan2(g[:, 1], g[:, 0]) - np.pi / 2
-            self.frame[start] = np.where(state.layout[start] < 0, turn, 0.0)
-        return self.frame
 
     def _true_futures(
         self, sim: Simulator, state: WorldState, order: np.ndarray, steps: int
