@@ -31,9 +31,43 @@ just after a reset (spawns) and states inside an episode:
   layout's grid (``Layout.occupancy``) or outside the grid.
 
 Findings at spawn come from the episode generator, those inside an episode from the crowd's
-motion. It also reads the resident memory of the process (``/proc/self/statm``) at the start
-and every ``--rss-every`` env steps. It prints the run's figures and a summary table and exits with
-status 1 when any count is non-zero (figures of time are printed, never judged).
+motion. It prints the run's figures and a summary table and exits with status 1 when any count
+is non-zero (figures of time and memory are printed, never judged).
+
+Memory: at the start of the counted steps and every ``--rss-every`` env steps it reads the
+resident memory of the process from ``/proc/self/status``: the total (``VmRSS``), its anonymous
+part (``RssAnon``: heap, numba's and torch's allocations, arrays built in the process) and its
+file-backed part (``RssFile``: shared libraries and the memory-mapped layout cache), with the
+number of distinct training layouts stepped in so far and of *slot-layout pairs*: a slot is a
+cell and robot (a vector env of its own, its own observers, its own HERO), a pair one of its
+slots and one layout of its pool (open space counts as the one layout of a ``crowd`` cell),
+counted when the slot's robot first acts in an env in that layout.
+
+Warm-up is what the process builds once per slot and once per slot and layout; it ends at the
+first memory reading at which every slot-layout pair has been stepped. Until then the process
+grows by design, not by a leak. The layout cache keeps every layout and its derived data for the
+process and memory-maps its disk entries; a vector env loads all of its pool when it is built,
+so that part is in the first reading. A slot's first step builds its compiled crowd, which packs
+the ORCA obstacles of the whole pool (``heronav.crowd.orca.pack_obstacles``, near 90 MiB of
+anonymous memory for the 235 training layouts), and HERO's first decision its model's and
+observer's working memory. A layout's first draw in a slot builds, in memory, and keeps each of
+the slot's observers' packed window-map grids (``heronav.envs.window_maps.WindowMaps``, 2 to 4
+bytes a cell of the layout per observer and pooling factor) and, for HERO, the inflated grid,
+components and search grid of the layout at the robot's radius less one cell (its geodesic goal
+distance, ``heronav.layouts.routing.goal_distance_field``: 89 MiB over the 6.2 M cells of the
+training layouts, not in the disk cache, whose entries hold the 0.3 m radius only). HERO drives
+a small share of the steps in 8 envs per slot, a few hundred episodes per slot in a run of 10^6
+steps, so without ``--warm-layouts`` its slots do not step in every layout and warm-up does not
+end: the summary then says so and gives the growth from the first reading for information only.
+Growth after warm-up is the RSS of the last reading less that of the reading at which warm-up
+ended, and the peak rise of the readings in between, which the summary compares with the bound
+of 50 MB.
+
+``--warm-layouts`` ends warm-up before the counted steps: every slot resets its envs into every
+layout of its pool (each env a layout, in blocks of the slot's env count) and takes one step
+with its robot in each block, then starts over from a fresh seed. Those resets and steps are
+checked and their findings counted as any others, but their steps are not in the step counts;
+the first memory reading, at 0 steps, follows them, so the whole counted run is after warm-up.
 
 Infeasible scenes are not counted as failures: a layout too small for a cell's crowd holds as
 many pedestrians as fit (``heronav.sim.scenarios.layout_episode``), and the episode runs with
@@ -41,12 +75,13 @@ the crowd it got; a reset that raises instead (no room for the crowd on the circ
 an exception.
 
 Run: ``python benchmarks/soak.py [--steps 1000000] [--hero-share 0.05] [--n-env 16]
-[--seed 0] [--chunk 50] [--rss-every 100000]``.
+[--seed 0] [--chunk 50] [--rss-every 100000] [--warm-layouts]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import resource
 import sys
@@ -67,6 +102,10 @@ BOX_LIMIT = 1e4
 """Bound of the float observation leaves (``heronav.envs.observations``)."""
 MAX_INCIDENTS = 10
 """Overlaps and obstacle entries described one by one (the first ones)."""
+GROWTH_BOUND_MIB = 50e6 / 2**20
+"""Bound of the resident memory's growth after warm-up that the summary compares with (50 MB)."""
+OPEN_SPACE = "open space"
+"""The layout name of a pair of a ``crowd`` cell (its envs have no layout)."""
 
 
 @dataclass(frozen=True)
@@ -113,6 +152,24 @@ def rss_mib() -> float:
         return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
     except (OSError, ValueError, IndexError):
         return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def memory_mib() -> tuple[float, float, float]:
+    """Resident memory of this process (MiB): the total, its anonymous and its file-backed part
+    (``VmRSS``, ``RssAnon``, ``RssFile`` of ``/proc/self/status``); without them, the total of
+    :func:`rss_mib` and NaN parts."""
+    fields: dict[str, float] = {}
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                key, _, value = line.partition(":")
+                if key in ("VmRSS", "RssAnon", "RssFile"):
+                    fields[key] = int(value.split()[0]) / 1024  # kB
+    except (OSError, ValueError, IndexError):
+        pass
+    if len(fields) < 3:
+        return rss_mib(), math.nan, math.nan
+    return fields["VmRSS"], fields["RssAnon"], fields["RssFile"]
 
 
 @njit  # not cached: the script also runs as a module of another name (tests/soak)
@@ -230,6 +287,18 @@ CHECK_LABELS: dict[str, str] = {
 }
 
 
+@dataclass(frozen=True)
+class MemoryReading:
+    """The resident memory at one point of a soak and what the soak had stepped in by then."""
+
+    steps: int  # env steps counted so far (the warm-up pass of ``--warm-layouts`` not included)
+    rss_mib: float  # total (VmRSS)
+    anon_mib: float  # anonymous (RssAnon)
+    file_mib: float  # file-backed (RssFile)
+    layouts: int  # distinct layouts of the pools stepped in
+    pairs: int  # slot-layout pairs stepped in (see the module)
+
+
 @dataclass
 class SoakReport:
     """What a soak counted."""
@@ -247,8 +316,35 @@ class SoakReport:
     episodes_by: Counter = field(default_factory=Counter)
     outcomes: Counter = field(default_factory=Counter)
     rss: list[tuple[int, float]] = field(default_factory=list)  # (env steps, MiB)
+    memory: list[MemoryReading] = field(default_factory=list)  # the readings of ``rss``, split
     incidents: list[str] = field(default_factory=list)  # the first few geometric findings
     build_s: float = 0.0
+    warm_steps: int = 0  # env steps of the warm-up pass (``--warm-layouts``), not in ``steps``
+    warm_s: float = 0.0
+    memory_built: MemoryReading | None = None  # after building the envs, before the warm-up pass
+    pairs_seen: set[tuple[str, str, str]] = field(default_factory=set)  # (cell, robot, layout)
+    n_pairs: int = 0  # slot-layout pairs of the run
+    n_layouts: int = 0  # distinct layouts of the pools
+
+    @property
+    def layouts_seen(self) -> set[str]:
+        """The distinct layouts stepped in (open space not counted)."""
+        return {name for _, _, name in self.pairs_seen if name != OPEN_SPACE}
+
+    def read_memory(self) -> MemoryReading:
+        """A memory reading now, at the current step count (also appended to ``rss``)."""
+        total, anon, file = memory_mib()
+        reading = MemoryReading(
+            self.steps, total, anon, file, len(self.layouts_seen), len(self.pairs_seen)
+        )
+        self.memory.append(reading)
+        self.rss.append((self.steps, total))
+        return reading
+
+    def warm_reading(self) -> MemoryReading | None:
+        """The first reading at which every slot-layout pair had been stepped (warm-up over),
+        None when warm-up did not end."""
+        return next((m for m in self.memory if m.pairs >= self.n_pairs), None)
 
     def total(self, check: str) -> int:
         return sum(c[check] for c in self.counts.values())
@@ -289,6 +385,20 @@ class _Slot:
         if self.hero is not None:
             return self.hero.act(self.venv.sim, self.venv.state)
         return rng.integers(0, self.n_actions, self.venv.num_envs)
+
+    @property
+    def pool(self) -> tuple[str, ...]:
+        """The layouts its envs are drawn in (open space alone for a ``crowd`` cell)."""
+        return self.venv.sim.layout_names or (OPEN_SPACE,)
+
+    def pairs(self, layout: np.ndarray) -> set[tuple[str, str, str]]:
+        """Its slot-layout pairs of envs in layouts ``layout`` (indices into the pool, -1 open
+        space)."""
+        names = self.venv.sim.layout_names
+        return {
+            (self.cell.label, self.policy, names[li] if li >= 0 else OPEN_SPACE)
+            for li in np.unique(layout).tolist()
+        }
 
 
 def _check(report: SoakReport, slot: _Slot, obs: dict, reward: np.ndarray | None) -> None:
@@ -350,6 +460,47 @@ def _reset(report: SoakReport, slot: _Slot, seed: int) -> bool:
     return True
 
 
+def _step(
+    report: SoakReport, slot: _Slot, rng: np.random.Generator, seeds
+) -> tuple[np.ndarray, dict] | None:
+    """One checked vector step of ``slot`` with its robot: ``(done, info)``, or None when it
+    raised (counted; the env starts over with the next of ``seeds``)."""
+    report.pairs_seen |= slot.pairs(slot.venv.state.layout)
+    try:
+        act = slot.actions(rng)
+        obs, reward, term, trunc, info = slot.venv.step(act)
+    except Exception as exc:  # counted; the env starts over
+        _exception(report, "hero" if slot.policy == "hero" else "step", exc)
+        _reset(report, slot, next(seeds) * 64)
+        return None
+    _check(report, slot, obs, reward)
+    return term | trunc, info
+
+
+def _warm_layouts(
+    report: SoakReport, slots: dict[tuple[str, str], _Slot], rng: np.random.Generator, seeds
+) -> None:
+    """The warm-up pass of ``--warm-layouts``: every slot resets its envs into every layout of
+    its pool, one layout an env (the last block wraps round to the first layouts), and steps
+    once with its robot per block; then it starts over from a fresh seed."""
+    for slot in slots.values():
+        n = slot.venv.num_envs
+        n_pool = len(slot.venv.sim.layout_names)
+        for first in range(0, max(n_pool, 1), n):
+            obs = None
+            for e in range(n if n_pool else 0):
+                options = {"layout": (first + e) % n_pool, "reset_mask": np.arange(n) == e}
+                try:
+                    obs, _ = slot.venv.reset(options=options)
+                except Exception as exc:  # counted; the pass goes on
+                    _exception(report, "reset", exc)
+            if obs is not None:
+                _check(report, slot, obs, None)
+            if _step(report, slot, rng, seeds) is not None:
+                report.warm_steps += n
+        _reset(report, slot, next(seeds) * 64)  # no layout option left for the autoresets
+
+
 def run_soak(
     steps: int = 1_000_000,
     *,
@@ -360,9 +511,11 @@ def run_soak(
     chunk: int = 50,
     rss_every: int = 100_000,
     cells: tuple[Cell, ...] = CELLS,
+    warm_layouts: bool = False,
     progress: bool = False,
 ) -> SoakReport:
-    """Run the soak for at least ``steps`` env steps; returns its counts (see the module)."""
+    """Run the soak for at least ``steps`` env steps; returns its counts (see the module).
+    ``warm_layouts``: the warm-up pass of ``--warm-layouts`` first."""
     report = SoakReport()
     rng = np.random.default_rng(seed)
     t0 = time.perf_counter()
@@ -374,28 +527,32 @@ def run_soak(
             slot = _Slot(cell, pol, hero_n_env if pol == "hero" else n_env, seed)
             slots[cell.label, pol] = slot
             _reset(report, slot, next(seeds) * 64)
+    report.n_pairs = sum(len(slot.pool) for slot in slots.values())
+    report.n_layouts = len({name for slot in slots.values() for name in slot.venv.sim.layout_names})
     report.build_s = time.perf_counter() - t0
-    report.rss.append((0, rss_mib()))
+    if warm_layouts:
+        report.memory_built = MemoryReading(0, *memory_mib(), 0, 0)
+        if progress:
+            print(f"  after building the envs: {_memory_line(report.memory_built)}", flush=True)
+        t_warm = time.perf_counter()
+        _warm_layouts(report, slots, rng, seeds)
+        report.warm_s = time.perf_counter() - t_warm
+    report.read_memory()
+    t1 = time.perf_counter()
+    if progress:
+        print(f"  {0:>10,d} steps, {0.0:7.1f} s, {_memory_line(report.memory[-1])}", flush=True)
     next_rss = rss_every
     hero_steps = 0
-    t1 = time.perf_counter()
     while report.steps < steps:
         pol = "hero" if "hero" in policies and hero_steps < hero_share * report.steps else "random"
         cell = cells[int(rng.integers(len(cells)))]
         slot = slots[cell.label, pol]
-        venv = slot.venv
         for _ in range(chunk):
-            try:
-                act = slot.actions(rng)
-                obs, reward, term, trunc, info = venv.step(act)
-            except Exception as exc:  # counted; the env starts over
-                where = "hero" if pol == "hero" else "step"
-                _exception(report, where, exc)
-                _reset(report, slot, next(seeds) * 64)
+            stepped = _step(report, slot, rng, seeds)
+            if stepped is None:
                 continue
-            _check(report, slot, obs, reward)
-            done = term | trunc
-            n = venv.num_envs
+            done, info = stepped
+            n = slot.venv.num_envs
             report.steps += n
             if pol == "hero":
                 hero_steps += n
@@ -404,21 +561,84 @@ def run_soak(
             for k in info["outcome"][done]:
                 report.outcomes[int(k)] += 1
             if report.steps >= next_rss:
-                report.rss.append((report.steps, rss_mib()))
+                reading = report.read_memory()
                 if progress:
                     dt = time.perf_counter() - t1
                     print(
-                        f"  {report.steps:>10,d} steps, {dt:7.1f} s, RSS {report.rss[-1][1]:.1f}"
-                        f" MiB, failures so far: {report.failures or 'none'}",
+                        f"  {report.steps:>10,d} steps, {dt:7.1f} s, {_memory_line(reading)},"
+                        f" failures so far: {report.failures or 'none'}",
                         flush=True,
                     )
                 next_rss += rss_every
             if report.steps >= steps:
                 break
     report.seconds = time.perf_counter() - t1
-    if report.rss[-1][0] != report.steps:
-        report.rss.append((report.steps, rss_mib()))
+    if report.memory[-1].steps != report.steps:
+        report.read_memory()
     return report
+
+
+def _memory_line(m: MemoryReading) -> str:
+    return (
+        f"RSS {m.rss_mib:.1f} MiB (anon {m.anon_mib:.1f}, file {m.file_mib:.1f}), "
+        f"{m.layouts} layouts, {m.pairs} slot-layout pairs"
+    )
+
+
+def memory_summary(report: SoakReport) -> list[str]:
+    """The memory readings' table and the growth after warm-up (see the module)."""
+    lines = [
+        f"{'env steps':>10} {'RSS MiB':>9} {'RssAnon':>9} {'RssFile':>9} "
+        f"{'layouts':>9} {'slot-layout pairs':>18}"
+    ]
+    rows = ([("built", report.memory_built)] if report.memory_built else []) + [
+        (f"{m.steps:,d}", m) for m in report.memory
+    ]
+    for at, m in rows:
+        layouts, pairs = f"{m.layouts}/{report.n_layouts}", f"{m.pairs:,d}/{report.n_pairs:,d}"
+        lines.append(
+            f"{at:>10} {m.rss_mib:9.1f} {m.anon_mib:9.1f} {m.file_mib:9.1f} "
+            f"{layouts:>9} {pairs:>18}"
+        )
+    if report.memory_built:
+        lines.append(
+            f"(built: after building the envs; the warm-up pass then stepped every slot in every "
+            f"layout of its pool: {report.warm_steps:,d} env steps in {report.warm_s:.1f} s, not "
+            f"counted in the steps)"
+        )
+    if not report.memory:
+        return lines
+    warm, last = report.warm_reading(), report.memory[-1]
+
+    def growth(since: MemoryReading) -> tuple[str, float]:
+        """The growth from ``since`` to the last reading, and the peak's rise over it."""
+        peak = max(m.rss_mib for m in report.memory if m.steps >= since.steps) - since.rss_mib
+        anon, file = last.anon_mib - since.anon_mib, last.file_mib - since.file_mib
+        text = (
+            f"RSS {last.rss_mib - since.rss_mib:+.1f} MiB (anon {anon:+.1f}, file {file:+.1f}) "
+            f"from {since.steps:,d} to {last.steps:,d} steps, peak {peak:+.1f} MiB"
+        )
+        return text, peak
+
+    rule = (
+        "warm-up ends at the first reading at which every slot (cell and robot) had stepped in "
+        f"every layout of its pool ({report.n_pairs:,d} slot-layout pairs)"
+    )
+    if warm is None:
+        lines += [
+            f"{rule}: not over by the last reading ({last.pairs:,d} pairs stepped), so growth "
+            "after warm-up is not measured (--warm-layouts ends it before counting)",
+            f"growth from the first reading, warm-up included: {growth(report.memory[0])[0]}",
+        ]
+    else:
+        text, peak = growth(warm)
+        verdict = "within" if peak < GROWTH_BOUND_MIB else "over"
+        lines += [
+            f"{rule}: at {warm.steps:,d} steps",
+            f"growth after warm-up: {text}; the peak is {verdict} the bound of 50 MB "
+            f"({GROWTH_BOUND_MIB:.1f} MiB)",
+        ]
+    return lines
 
 
 def format_report(report: SoakReport) -> str:
@@ -451,8 +671,7 @@ def format_report(report: SoakReport) -> str:
         f"deepest pedestrian overlap {1e3 * report.max_overlap_m:.2f} mm, deepest obstacle entry "
         f"{1e3 * report.max_entry_m:.2f} mm (counted beyond {1e3 * TOL_M:g} mm)"
     )
-    lines += ["", f"{'env steps':>10} {'RSS MiB':>9}"]
-    lines += [f"{s:10,d} {m:9.1f}" for s, m in report.rss]
+    lines += [""] + memory_summary(report)
     if report.incidents:
         lines += ["", "first geometric findings:"] + [f"  {x}" for x in report.incidents]
     if report.first_tracebacks:
@@ -475,10 +694,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--chunk", type=int, default=50, help="vector steps per chunk (one cell)")
     ap.add_argument("--rss-every", type=int, default=100_000, help="env steps between RSS reads")
+    ap.add_argument(
+        "--warm-layouts",
+        action="store_true",
+        help="step every slot in every layout of its pool before counting (ends warm-up)",
+    )
     args = ap.parse_args(argv)
     print(
         f"soak: {args.steps:,d} env steps, HERO share {args.hero_share:g}, seed {args.seed}, "
-        f"cells {', '.join(c.label for c in CELLS)}",
+        f"cells {', '.join(c.label for c in CELLS)}"
+        + (", warm-up pass over every layout" if args.warm_layouts else ""),
         flush=True,
     )
     report = run_soak(
@@ -489,6 +714,7 @@ def main(argv: list[str] | None = None) -> int:
         seed=args.seed,
         chunk=args.chunk,
         rss_every=args.rss_every,
+        warm_layouts=args.warm_layouts,
         progress=True,
     )
     print(format_report(report), flush=True)

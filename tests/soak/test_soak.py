@@ -74,3 +74,39 @@ def test_soak_20k_steps_all_cells_with_hero():
     assert report.steps >= 20_000
     assert sum(n for (_, pol), n in report.steps_by.items() if pol == "hero") > 0
     _assert_clean(report)
+
+
+def test_memory_reading_splits_rss():
+    """``memory_mib`` reads the total and its anonymous and file-backed parts, which add up to
+    at most the total (the rest is shared memory)."""
+    soak = _soak()
+    total, anon, file = soak.memory_mib()
+    assert total > 0 and anon > 0 and file > 0
+    assert anon + file <= total + 1e-6
+
+
+def test_soak_warm_layouts_ends_warm_up_before_counting():
+    """With the warm-up pass, every slot has stepped in every layout of its pool before the
+    first reading, so the whole counted run is after warm-up; without it, a short run's readings
+    say that warm-up is not over."""
+    soak = _soak()
+    cells = (soak.CELLS[1], soak.CELLS[5])  # crowd-10 (open space), env-0.2/m2 (the train split)
+    report = soak.run_soak(
+        1_000, hero_share=0.0, n_env=8, seed=2, chunk=25, cells=cells, warm_layouts=True
+    )
+    _assert_clean(report)
+    n_train = report.n_layouts
+    assert n_train > 1
+    assert report.n_pairs == 1 + n_train
+    assert report.warm_steps > 0 and report.memory_built is not None
+    first = report.memory[0]
+    assert first.steps == 0 and first.pairs == report.n_pairs and first.layouts == n_train
+    assert report.warm_reading() is first
+    assert report.steps_by.total() == report.steps  # the pass's steps are not counted
+    text = soak.format_report(report)
+    assert "growth after warm-up: RSS" in text and "at 0 steps" in text
+
+    cold = soak.run_soak(800, hero_share=0.0, n_env=8, seed=2, chunk=25, cells=cells)
+    assert cold.memory[0].pairs == 0 and cold.memory[-1].pairs < cold.n_pairs
+    assert cold.warm_reading() is None
+    assert "not over by the last reading" in soak.format_report(cold)
