@@ -501,6 +501,19 @@ def test_sweep_ship_without_choose(files, capsys):
     _error_line(err, "--ship", "only with --choose")
 
 
+def test_failures_unknown_method(tmp_path, capsys):
+    code, err = _run(["bench", "failures", "--table", "3", "--methods", "NOPE", "--out",
+                      str(tmp_path)], capsys)  # fmt: skip
+    assert code == 2
+    _error_line(err, "--methods", "NOPE", "not among the tables' methods")
+
+
+def test_failures_without_methods(capsys):
+    code, err = _run(["bench", "failures", "--table", "3"], capsys)
+    assert code == 2
+    _argparse_error(err, "heronav bench failures", "--methods")
+
+
 def test_tables_corrupt_choice_file(tmp_path, capsys):
     (tmp_path / "rgl-crowd-choice.json").write_text("{")
     code, err = _run(["bench", "tables", "--table", "2", "--episodes", "1", "--runs",
