@@ -78,7 +78,9 @@ def test_the_shipped_models_are_labelled_by_what_they_know():
     assert {"RGL-l", "RGL-g", "SG-D3QN-g", "IR-RE3-l", "IR-RE3-g"} <= set(env)
     crowd = {m.label: m for m in methods("crowd", table=2)}
     assert set(crowd) == {"ORCA*-k", "RGL", "HERO-l", "ceiling (clairvoyant)"}
-    assert crowd["RGL"].runs[0].missing == "heronav train --config configs/rgl-crowd.yaml --seed 0"
+    rgl = crowd["RGL"].runs  # seed 0 shipped (weights/shipped.json), the others not trained
+    assert rgl[0].chosen and rgl[0].spec.checkpoint.endswith("rgl-crowd.pt")
+    assert rgl[1].missing == "heronav train --config configs/rgl-crowd.yaml --seed 1"
     assert crowd["ceiling (clairvoyant)"].runs[0].spec == MethodSpec("clairvoyant")
 
 
