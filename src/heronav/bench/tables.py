@@ -181,19 +181,24 @@ def _choose_seeds(tables, kw, only, episodes: int, backend: str, workers: int, l
 
     root = Path(kw.get("runs_dir", RUNS_DIR))
     done: set[str] = set()
+    for m in _available_methods(tables, kw):
+        if not m.config or m.config in done or (only and not _names(m) & set(only)):
+            continue
+        done.add(m.config)
+        trained = [r for r in m.runs if r.seed is not None and
+                   (run_dir(root, m.config, r.seed) / "best.pt").is_file()]  # fmt: skip
+        if trained:
+            choose(f"configs/{m.config}.yaml", list(SEEDS), root, episodes=episodes,
+                   backend=backend, workers=workers, echo=log)  # fmt: skip
+
+
+def _available_methods(tables: Sequence[int], kw: dict[str, Any]):
+    """Every method of every available cell of ``tables`` (:func:`methods`; ``kw``: its
+    ``runs_dir``), table by table and cell by cell."""
     for t in tables:
         for cell in table_cells(t):
-            if not cell.available:
-                continue
-            for m in methods(cell.setting, table=t, **kw):
-                if not m.config or m.config in done or (only and not _names(m) & set(only)):
-                    continue
-                done.add(m.config)
-                trained = [r for r in m.runs if r.seed is not None and
-                           (run_dir(root, m.config, r.seed) / "best.pt").is_file()]  # fmt: skip
-                if trained:
-                    choose(f"configs/{m.config}.yaml", list(SEEDS), root, episodes=episodes,
-                           backend=backend, workers=workers, echo=log)  # fmt: skip
+            if cell.available:
+                yield from methods(cell.setting, table=t, **kw)
 
 
 def _run_cached(
@@ -251,11 +256,8 @@ def _names(m: Method) -> set[str]:
 def _check_methods(only: Sequence[str], tables: Sequence[int], runs_dir) -> None:
     kw = {} if runs_dir is None else {"runs_dir": runs_dir}
     known: set[str] = set()
-    for t in tables:
-        for cell in table_cells(t):
-            if cell.available:
-                for m in methods(cell.setting, table=t, **kw):
-                    known |= _names(m)
+    for m in _available_methods(tables, kw):
+        known |= _names(m)
     unknown = [x for x in only if x not in known]
     if unknown:
         raise UserInputError(

@@ -18,7 +18,6 @@ checkpoint's SHA-256 and the episode range), so a second call evaluates only new
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import shutil
@@ -54,14 +53,6 @@ def choice_path(out: str | Path, config: str | Path) -> Path:
     return Path(out) / f"{Path(config).stem}-choice.json"
 
 
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with path.open("rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def validation_score(
     config: str | Path,
     run: str | Path,
@@ -70,19 +61,21 @@ def validation_score(
     first: int = CHOICE_FIRST,
     backend: str = "serial",
     workers: int = 1,
+    ray_address: str | None = None,
 ) -> dict[str, Any] | None:
     """The validation summary (SR, CP, CO, timeout, AS, AR ...) of ``run/best.pt`` on the
     choice's episodes, or None when the run has no ``best.pt``. Read from ``run/choice-val.json``
     when it was computed for the same checkpoint and episodes."""
     from heronav.bench.runners import MethodSpec, run_episodes
     from heronav.evaluation import summarize
+    from heronav.layouts.cache import file_digest
     from heronav.train.config import run_config, validation_env
 
     run = Path(run)
     ckpt = run / "best.pt"
     if not ckpt.is_file():
         return None
-    key = {"sha256": _sha256(ckpt), "episodes": int(episodes), "first": int(first)}
+    key = {"sha256": file_digest(ckpt), "episodes": int(episodes), "first": int(first)}
     cache = run / SCORE_FILE
     if cache.is_file():
         try:
@@ -94,7 +87,8 @@ def validation_score(
     cfg = run_config(config)
     env = validation_env(cfg.env)
     method = MethodSpec(cfg.method, checkpoint=str(ckpt))
-    rows = run_episodes(method, env, "val", first, episodes, backend=backend, workers=workers)
+    rows = run_episodes(method, env, "val", first, episodes, backend=backend, workers=workers,
+                        ray_address=ray_address)  # fmt: skip
     summary = {k: _plain(v) for k, v in summarize(rows).items()}
     write_atomic(cache, json.dumps({**key, "summary": summary}, indent=1))
     return summary
@@ -103,8 +97,6 @@ def validation_score(
 def _plain(v: Any) -> Any:
     """A summary value for JSON: numpy scalars as Python numbers, NaN (no success: AS) as
     None."""
-    if isinstance(v, bool) or not isinstance(v, (int, float)) and not hasattr(v, "item"):
-        return v
     v = v.item() if hasattr(v, "item") else v
     return None if isinstance(v, float) and math.isnan(v) else v
 
@@ -126,6 +118,7 @@ def choose(
     first: int = CHOICE_FIRST,
     backend: str = "serial",
     workers: int = 1,
+    ray_address: str | None = None,
     echo: Callable[[str], Any] = print,
 ) -> dict[str, Any]:
     """Score every seed's ``best.pt`` of ``config`` under ``out`` (:func:`validation_score`),
@@ -141,7 +134,7 @@ def choose(
         own = run / "config.yaml"  # the config the run was trained with
         scores[int(s)] = validation_score(
             own if own.is_file() else config, run, episodes=episodes, first=first,
-            backend=backend, workers=workers,
+            backend=backend, workers=workers, ray_address=ray_address,
         )  # fmt: skip
         v = scores[int(s)]
         figure = "no best.pt" if v is None else f"SR {v['sr']:.3f}, AR {v['ar']:.3f}"
@@ -203,6 +196,8 @@ def shipped_seed(config: str | Path, weights_dir: str | Path | None = None) -> i
 def ship(choice: dict[str, Any], weights_dir: str | Path | None = None) -> Path:
     """Copy the chosen ``best.pt`` of a choice (:func:`choose`) to ``<weights>/<config name>.pt``
     (atomically) and record it in the manifest; returns the file written."""
+    from heronav.layouts.cache import file_digest
+
     if choice["chosen"] is None:
         raise ValueError(f"{choice['config']}: no seed has a best.pt, nothing to ship")
     dest_dir = Path(weights_dir or _weights_dir())
@@ -216,7 +211,7 @@ def ship(choice: dict[str, Any], weights_dir: str | Path | None = None) -> Path:
         "seed": int(choice["chosen"]),
         "rule": choice["rule"],
         "validation": choice["scores"][seed],
-        "sha256": _sha256(dest),
+        "sha256": file_digest(dest),
     }
     write_atomic(dest_dir / MANIFEST, json.dumps(dict(sorted(records.items())), indent=1) + "\n")
     return dest

@@ -88,10 +88,10 @@ def run_sweep(args: argparse.Namespace) -> int:
     if args.choose:
         from heronav.train.choice import choose, ship
 
-        backend = "process" if args.backend == "process" else "serial"
         for config in args.config:
-            picked = choose(config, args.seeds, args.out or RUNS_DIR, backend=backend,
-                            workers=args.workers, episodes=args.choose_episodes)  # fmt: skip
+            picked = choose(config, args.seeds, args.out or RUNS_DIR, backend=args.backend,
+                            workers=args.workers, ray_address=args.ray_address,
+                            episodes=args.choose_episodes)  # fmt: skip
             if args.ship:
                 print(f"shipped {ship(picked)}")
     return 0
