@@ -68,11 +68,11 @@ _TEN_CFG = EnvConfig(
 )
 
 
-def _ten_visible(next_map: str, reps: int) -> dict[str, float]:
+def _ten_visible(next_map: str, reps: int, search_depth: int = 1) -> dict[str, float]:
     cfg = _TEN_CFG
     sim, st = _ten_visible_state(cfg)
     torch.manual_seed(0)
-    pol = HeroPolicy(HeroModel(HeroConfig(next_map=next_map), cfg), cfg)
+    pol = HeroPolicy(HeroModel(HeroConfig(next_map=next_map), cfg), cfg, search_depth=search_depth)
     o = pol.observe(sim, st)
     assert int(o.current.mask.sum()) == 10, int(o.current.mask.sum())
     for _ in range(30):  # warm-up: compilation, allocator, caches
@@ -202,6 +202,9 @@ def main() -> None:
         t = _ten_visible(nm, args.reps)
         parts = ", ".join(f"{k} {v:.2f}" for k, v in t.items())
         print(f"  next map {nm:8s}: {parts}   (target total <= 5 ms)")
+    t = _ten_visible("exact", args.reps, search_depth=2)
+    parts = ", ".join(f"{k} {v:.2f}" for k, v in t.items())
+    print(f"  HERO+ (search depth 2, width 4), next map exact: {parts}")
     for method in ("rgl", "sg-d3qn", "ir-re3"):
         for ms in ("local", "cumulative"):
             t = _graph_decision(method, ms, args.reps)

@@ -77,7 +77,7 @@ def test_the_shipped_models_are_labelled_by_what_they_know():
     assert cmd == "heronav train --config configs/sg-d3qn-l-env.yaml --seed 1"
     assert {"RGL-l", "RGL-g", "SG-D3QN-g", "IR-RE3-l", "IR-RE3-g"} <= set(env)
     crowd = {m.label: m for m in methods("crowd", table=2)}
-    assert set(crowd) == {"ORCA*-k", "RGL", "HERO-l", "ceiling (clairvoyant)"}
+    assert set(crowd) == {"ORCA*-k", "RGL", "HERO-l", "HERO+-l", "ceiling (clairvoyant)"}
     rgl = crowd["RGL"].runs  # seed 0 shipped (weights/shipped.json), the others not trained
     assert rgl[0].chosen and rgl[0].spec.checkpoint.endswith("rgl-crowd.pt")
     assert rgl[1].missing == "heronav train --config configs/rgl-crowd.yaml --seed 1"

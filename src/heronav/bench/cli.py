@@ -121,6 +121,20 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         help="hero, diagnostic: the pedestrians' true next positions instead of the STGCN's "
         "predictions (a reference; the robot cannot see them)",
     )
+    p.add_argument(
+        "--search-depth",
+        type=positive_int,
+        default=1,
+        help="hero: decide by a search this many steps deep (HERO+ from 2; 1: the paper's "
+        "one-step lookahead)",
+    )
+    p.add_argument(
+        "--search-width",
+        type=positive_int,
+        default=4,
+        help="hero, --search-depth 2 or more: actions expanded at the first level (halved per "
+        "level below)",
+    )
 
 
 def register(subparsers: Any) -> None:
@@ -261,7 +275,11 @@ def _method(args: argparse.Namespace, cfg: EnvConfig):
 
         path = args.checkpoint or shipped_checkpoint(cfg.scenario.kind, args.variant)
         opts = (("true_futures", True),) if args.true_futures else ()
+        if args.search_depth > 1:
+            opts += (("search_depth", args.search_depth), ("search_width", args.search_width))
         return MethodSpec("hero", checkpoint=str(path), options=opts)
+    if args.search_depth > 1:
+        raise SystemExit("--search-depth: only for --policy hero")
     if args.policy in ("rgl", "sg-d3qn", "ir-re3"):
         if args.true_futures:
             raise SystemExit("--true-futures: only for --policy hero")
@@ -326,9 +344,10 @@ def run_eval(args: argparse.Namespace) -> int:
         keys = ("sr", "co", "cp", "timeout", "as", "ar", "episodes", "sr_low", "sr_high")
         print(json.dumps({k: _clean(s[k]) for k in keys}))
     else:
-        print(
-            format_table(s, f"{args.policy} / {cfg.scenario.kind} / {cfg.scenario.n_humans} humans")
-        )
+        name = args.policy
+        if name == "hero" and args.search_depth > 1:
+            name = f"hero+ (search depth {args.search_depth}, width {args.search_width})"
+        print(format_table(s, f"{name} / {cfg.scenario.kind} / {cfg.scenario.n_humans} humans"))
     return 0
 
 

@@ -9,12 +9,14 @@ command that would produce it, so that nothing is left out silently and nothing 
 
 The shipped crowd+env HERO models read the whole layout's geodesic distance field
 (``goal_distance: geodesic``), so they are ``HERO-k``; HERO-l and HERO-g under the v2
-information sets need retraining.
+information sets need retraining. Beside each HERO row with a chosen run, ``HERO+`` is the same
+model deciding with a deeper search (:data:`SEARCH`, a decision-time variant: no training of
+its own, so it has the chosen seed's run only).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from heronav.bench.runners import MethodSpec
@@ -26,6 +28,10 @@ BASELINES: tuple[str, ...] = METHODS
 
 SEEDS: tuple[int, ...] = (0, 1, 2)
 """Training seeds of every learned method."""
+
+SEARCH: tuple[tuple[str, int], ...] = (("search_depth", 2), ("search_width", 4))
+"""HERO+'s search: two steps deep over the four best actions (``HeroPolicy`` options; chosen
+on validation episodes, docs/decisions.md "HERO+")."""
 
 
 @dataclass(frozen=True)
@@ -93,6 +99,17 @@ def _missing(name: str, suffix: str, what: str) -> Method:
     return Method(name, suffix, True, tuple(Run(s, None, what) for s in SEEDS))
 
 
+def searched(m: Method) -> Method | None:
+    """``HERO+`` of a HERO row: its chosen run's model with :data:`SEARCH` (None without a
+    chosen run that has a checkpoint)."""
+    runs = tuple(
+        Run(r.seed, replace(r.spec, options=r.spec.options + SEARCH), chosen=True)
+        for r in m.runs
+        if r.chosen and r.spec is not None
+    )
+    return Method("HERO+", m.suffix, True, runs, m.note, m.config) if runs else None
+
+
 def methods(setting: str, *, table: int, runs_dir: str | Path = RUNS_DIR) -> tuple[Method, ...]:
     """The methods of ``setting`` in table ``table`` (1: every method; 2: ORCA*, RGL, HERO)."""
     runs_dir = Path(runs_dir)
@@ -122,6 +139,7 @@ def methods(setting: str, *, table: int, runs_dir: str | Path = RUNS_DIR) -> tup
         base = tuple(learned(DISPLAY[m], s, f"{m}-{s}-env", m) for m in names for s in suffixes)
     else:  # open space: the crowd models (no map)
         base = tuple(learned(DISPLAY[m], "", f"{m}-crowd", m) for m in names)
+    hero += tuple(p for p in map(searched, hero) if p is not None)
     if table == 2:
         return (classical[0], *base, *hero, ceiling)
     return (*classical, *base, *hero, ceiling)

@@ -288,8 +288,12 @@ def _score(results: list[RunResult]) -> None:
                 for h in group
                 if h.method.name == "HERO" and h.method.suffix == r.method.suffix and h.rows
             ]
+            # the same model (HERO+ against its own HERO row), else the same seed, else any
+            same = (
+                h for h in heroes if (h.method.config, h.run.seed) == (r.method.config, r.run.seed)
+            )
             same_seed = (h for h in heroes if h.run.seed == r.run.seed)
-            ref = next(same_seed, heroes[0] if heroes else None)
+            ref = next(same, next(same_seed, heroes[0] if heroes else None))
             if ref is not None:
                 r.extra["mcnemar_p"] = mcnemar_p(r.successes, ref.successes)
                 r.extra["vs"] = f"{ref.method.label} s{ref.run.seed}"

@@ -529,10 +529,18 @@ class HeroValueNet(nn.Module):
         return v, hh
 
     def lookahead(
-        self, cur: Candidates, cand: Candidates, h: torch.Tensor, feats: list[torch.Tensor] | None
-    ) -> tuple[torch.Tensor, torch.Tensor]:
+        self,
+        cur: Candidates,
+        cand: Candidates,
+        h: torch.Tensor,
+        feats: list[torch.Tensor] | None,
+        *,
+        states: bool = False,
+    ) -> tuple[torch.Tensor, ...]:
         """One decision of Eq. 1: the GRU state after the observed state ``cur`` (``A = 1``)
-        ``[B, H]``, and the values ``[B, A]`` of the candidates ``cand`` entered from it.
+        ``[B, H]``, and the values ``[B, A]`` of the candidates ``cand`` entered from it; with
+        ``states``, also the candidates' GRU states ``[B, A, H]`` (a search's next level
+        enters from them).
 
         Equal to ``forward(cur, h)`` then ``forward(cand, h_now)``, but the channels, the
         fusion and the GRU's input products run once over the ``1 + A`` states (the GRU steps
@@ -556,9 +564,9 @@ class HeroValueNet(nn.Module):
             sub = [_take(f, envs) for f in feats] if feats is not None else None
             gi = self._gates_in(self._fused(_slots(both, envs, k), sub))
             h_now = self._gru(gi[:, :1], _take(h, envs))[:, 0]
-            outs.append((h_now, self.head(self._gru(gi[:, 1:], h_now)).squeeze(-1)))
-        h_now, v = _merge(outs, groups)
-        return h_now, v
+            hh = self._gru(gi[:, 1:], h_now)
+            outs.append((h_now, self.head(hh).squeeze(-1), *((hh,) if states else ())))
+        return _merge(outs, groups)
 
     def _fused(self, c: Candidates, feats: list[torch.Tensor] | None) -> torch.Tensor:
         """``ReLU(W [F_sa, F_mg] + b)`` ``[B, A, W]`` (Eq. 10 before the GRU); ``feats``: the

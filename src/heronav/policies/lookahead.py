@@ -10,6 +10,17 @@ ring beyond it unknown, "observed"), and picks
 ``argmax_a R + gamma^(dt v_p) V(S'_a)``, a terminal candidate (collision or goal) taking no
 bootstrap. All actions and envs go through the network in one batched pass.
 
+HERO+ (``search_depth > 1``, a labelled variant beside the paper's one-step rule) searches
+deeper before it decides: the ``search_width`` actions of highest one-step value are each
+expanded over all 126 actions one step further (the same transition, against the pedestrians
+the STGCN predicts for that step, and the same value network, its GRU entered from the
+candidate's state), and so on to ``search_depth`` steps with the width halved per level, as
+SG-D3QN's planner halves it. An expanded action scores ``R + gamma^(dt v_p) max_a' Q'``, the
+best score one level down (no bootstrap after a terminal step); the others are left out
+(``-inf``). Every level reads the map features of the decision's own window (border-padded
+beyond it, as the -l window is all the robot knows) and nothing else the one-step rule does
+not read (docs/decisions.md "HERO+").
+
 What the policy reads of the layout is its information set (:attr:`HeroPolicy.information`,
 :func:`heronav.policies.hero_config.information_set`): -l the 6.4 m window, -g the cumulative
 map, -k the whole layout.
@@ -31,6 +42,7 @@ import torch
 from heronav.geometry import world_to_cell
 from heronav.layouts import goal_distance_field
 from heronav.policies.discrete import ActionSetPolicy, visible_order
+from heronav.policies.graph_policy import top_actions
 from heronav.policies.hero_checkpoint import load_checkpoint, save_checkpoint, shipped_checkpoint
 from heronav.policies.hero_config import (
     INFORMATION_SETS,
@@ -120,10 +132,17 @@ class HeroPolicy(ActionSetPolicy):
         *,
         predictor: Predictor | None = None,
         true_futures: bool = False,
+        search_depth: int = 1,
+        search_width: int = 4,
     ) -> None:
         super().__init__(env_cfg)
         self.model = model.eval()
         self.true_futures = bool(true_futures)
+        if int(search_depth) != search_depth or search_depth < 1:
+            raise ValueError(f"search_depth: {search_depth!r}, expected an integer >= 1")
+        if int(search_width) != search_width or search_width < 1:
+            raise ValueError(f"search_width: {search_width!r}, expected an integer >= 1")
+        self.search_depth, self.search_width = int(search_depth), int(search_width)
         if self.true_futures and env_cfg.observation.relative:
             raise ValueError("true_futures: needs world-frame observations (observation.relative)")
         self._venv: Any = None
@@ -136,6 +155,11 @@ class HeroPolicy(ActionSetPolicy):
         if abs(self.predictor.dt_s - env_cfg.dt_s) > 1e-9:
             raise ValueError(
                 f"predictor: trained at {self.predictor.dt_s} s, the env steps {env_cfg.dt_s} s"
+            )
+        if self._future_steps > self.predictor.pred_len:
+            raise ValueError(
+                f"search_depth: {self.search_depth} needs {self._future_steps} predicted steps, "
+                f"the predictor has {self.predictor.pred_len}"
             )
         self.hidden = torch.zeros(0, model.value.hidden_size)
         self.h_in = torch.zeros(0, model.value.hidden_size)
@@ -152,8 +176,15 @@ class HeroPolicy(ActionSetPolicy):
     @property
     def display_name(self) -> str:
         """``HERO-l``, ``HERO-g`` or ``HERO-k`` (:func:`~heronav.policies.hero_config.
-        display_name`)."""
-        return display_name(self.cfg, layouts=self._in_layouts)
+        display_name`); ``HERO+-l``... with a deeper search."""
+        name = display_name(self.cfg, layouts=self._in_layouts)
+        return name.replace("HERO", "HERO+", 1) if self.search_depth > 1 else name
+
+    @property
+    def _future_steps(self) -> int:
+        """Predicted positions per pedestrian a decision reads: the node's ``horizon`` ahead
+        of every step the search looks into."""
+        return self.cfg.net.horizon + self.search_depth
 
     @property
     def _in_layouts(self) -> bool:
@@ -170,10 +201,11 @@ class HeroPolicy(ActionSetPolicy):
         order = _visible_first(obs)
         k = self.cfg.net.horizon
         mask = torch.from_numpy(obs["humans_mask"].astype(bool))
+        steps = self._future_steps
         if self.true_futures:
-            fut = self._true_futures(sim, state, order, k + 1)
+            fut = self._true_futures(sim, state, order, steps)
         else:
-            fut = predict_futures(self.predictor, obs["humans"], obs["humans_mask"], k + 1)
+            fut = predict_futures(self.predictor, obs["humans"], obs["humans_mask"], steps)
         now = torch.from_numpy(obs["humans"][:, :, -1]).unsqueeze(2)
         futures = torch.cat((now, fut), dim=2)
         window, net_maps = self._maps(sim, state, obs)
@@ -302,40 +334,90 @@ class HeroPolicy(ActionSetPolicy):
             return window, self.model.map_predictor(inner)
 
     # ---------------------------------------------------------------- lookahead
-    def lookahead(self, sim: Simulator, state: WorldState, o: Observed) -> Lookahead:
+    def lookahead(
+        self,
+        sim: Simulator,
+        state: WorldState,
+        o: Observed,
+        nodes: np.ndarray | None = None,
+        level: int = 0,
+        pos: np.ndarray | None = None,
+        theta: np.ndarray | None = None,
+    ) -> Lookahead:
         """Every action of every env one step ahead, through the env's transition
         (:func:`heronav.sim.evaluate_actions`) against the predicted pedestrians (visible ones,
-        the first two positions of ``o.futures``) and the layout's obstacle segments."""
+        the first two positions of ``o.futures``) and the layout's obstacle segments.
+
+        A search's nodes (:meth:`q_values`): ``nodes (B,)`` the env of each, at the robot poses
+        ``pos (B, 2)``, ``theta (B,)``, ``level`` steps after the observed state (the
+        pedestrians move from their predicted positions ``level`` to ``level + 1``)."""
         fut = o.futures.numpy()
+        mask = o.current.mask.numpy()
+        if nodes is None:
+            nodes = slice(None)
+            pos, theta = state.robot_pos, state.robot_theta
         out, terminal = self.transition(
-            sim, state.robot_pos, state.robot_theta, state.robot_goal, state.t, fut[:, :, 0],
-            fut[:, :, 1], o.current.mask.numpy(), state.layout,
+            sim, pos, theta, state.robot_goal[nodes], state.t[nodes] + level,
+            fut[nodes, :, level], fut[nodes, :, level + 1], mask[nodes], state.layout[nodes],
             timeout_terminal=self.cfg.timeout_terminal,
         )  # fmt: skip
         return Lookahead(
             out.p1, out.vel, out.theta, out.reward, out.outcome, terminal, out.d_obst < 0
         )
 
-    def candidates(self, state: WorldState, o: Observed, step: Lookahead) -> Candidates:
-        """The 126 candidate next states of every env (network inputs) after ``step``."""
+    def candidates(
+        self,
+        state: WorldState,
+        o: Observed,
+        step: Lookahead,
+        nodes: np.ndarray | None = None,
+        level: int = 0,
+    ) -> Candidates:
+        """The 126 candidate next states of every env (network inputs) after ``step``; of a
+        search's nodes ``nodes`` at ``level`` (:meth:`lookahead`) without the map window (the
+        network is given the decision's map features)."""
         e, a = step.reward.shape
         f32 = torch.float32
-        t1 = np.repeat(((state.t + 1) / self.env_cfg.max_steps)[:, None], a, 1)
         k = self.cfg.net.horizon
+        traj, mask, maps = o.futures[:, :, level + 1 : level + k + 2], o.current.mask, o.net_maps
+        rows: Any = slice(None)
+        if nodes is not None:
+            idx = torch.from_numpy(nodes)
+            traj, mask, maps, rows = (
+                traj.index_select(0, idx),
+                mask.index_select(0, idx),
+                None,
+                nodes,
+            )
+        t1 = np.repeat(((state.t[rows] + level + 1) / self.env_cfg.max_steps)[:, None], a, 1)
         return make_candidates(
             torch.as_tensor(step.p1, dtype=f32),
             torch.as_tensor(step.vel, dtype=f32),
             torch.as_tensor(step.theta, dtype=f32),
             torch.as_tensor(t1, dtype=f32),
-            torch.as_tensor(state.robot_goal, dtype=f32),
-            o.futures[:, :, 1 : k + 2],
-            o.current.mask,
-            torch.as_tensor(state.robot_pos, dtype=f32),
-            o.net_maps,
-            goal_dist=self.goal_distances(self._sim, state, step.p1),
-            frame=self.frame,
+            torch.as_tensor(state.robot_goal[rows], dtype=f32),
+            traj,
+            mask,
+            torch.as_tensor(state.robot_pos[rows], dtype=f32),
+            maps,
+            goal_dist=self._node_goal_distances(state, nodes, step.p1),
+            frame=self.frame[rows],
             **self._radii(),
         )
+
+    def _node_goal_distances(
+        self, state: WorldState, nodes: np.ndarray | None, pos: np.ndarray
+    ) -> np.ndarray | None:
+        """:meth:`goal_distances` of the poses ``pos (B, A, 2)`` of nodes ``nodes`` (None: one
+        per env); a search's nodes come env by env, as many per env."""
+        if nodes is None:
+            return self.goal_distances(self._sim, state, pos)
+        e = state.n_env
+        per = len(nodes) // e
+        if per * e != len(nodes) or not np.array_equal(nodes, np.repeat(np.arange(e), per)):
+            raise ValueError("nodes: expected the same number of nodes per env, env by env")
+        d = self.goal_distances(self._sim, state, pos.reshape(e, per * pos.shape[1], 2))
+        return None if d is None else d.reshape(pos.shape[:2])
 
     @torch.inference_mode()
     def advance(self, state: WorldState, o: Observed) -> tuple[torch.Tensor, list | None]:
@@ -367,18 +449,77 @@ class HeroPolicy(ActionSetPolicy):
         feats = net.encode(o.current)
         step = self.lookahead(sim, state, o)
         cand = self.candidates(state, o, step)
-        self.hidden, v = net.lookahead(o.current, cand, h_in, feats)
+        deeper = self.search_depth > 1
+        args = (o.current, cand, h_in, feats)
+        out = net.lookahead(*args, states=True) if deeper else net.lookahead(*args)
+        self.hidden, v = out[0], out[1]
+        q = self._action_values(step, v)
+        self.last_obstacle_hit = step.obstacle_hit
+        if deeper:
+            nodes = np.arange(state.n_env)
+            q = self._search(sim, state, o, feats, nodes, 0, step, q, out[2], self.search_depth)
+        return q
+
+    def _action_values(self, step: Lookahead, v: torch.Tensor) -> np.ndarray:
+        """``R + gamma^(dt v_p) V(S')`` of every action, no bootstrap after a terminal step;
+        ``-inf`` on a known obstacle with ``avoid_known_obstacles``."""
         q = step.reward + self.gamma_step * np.where(
             step.terminal, 0.0, v.numpy().astype(np.float64)
         )
-        self.last_obstacle_hit = step.obstacle_hit
         if self.cfg.avoid_known_obstacles:
-            q[self.last_obstacle_hit] = -np.inf
+            q[step.obstacle_hit] = -np.inf
         return q
 
+    def _search(
+        self,
+        sim: Simulator,
+        state: WorldState,
+        o: Observed,
+        feats: list[torch.Tensor] | None,
+        nodes: np.ndarray,
+        level: int,
+        step: Lookahead,
+        q: np.ndarray,
+        h: torch.Tensor,
+        depth: int,
+    ) -> np.ndarray:
+        """HERO+ below ``B`` nodes (``nodes``: their envs) ``level`` steps ahead, whose actions
+        ``step`` scored ``q (B, A)`` with the candidates' GRU states ``h [B, A, H]``: the
+        ``width`` best actions (``search_width``, halved per level below the first) each
+        expanded to ``depth - 1`` more steps, scored ``R + gamma max_a' (score one level
+        down)``; ``-inf`` for the others, and the one-step ``q`` of a node none of whose
+        expanded actions leads anywhere (every action after them meets a known obstacle)."""
+        width = max(1, self.search_width >> level)
+        pick = top_actions(q, width)
+        b, w = pick.shape
+        rows, cols = np.repeat(np.arange(b), w), pick.reshape(-1)
+        child = nodes[rows]
+        nxt = self.lookahead(
+            sim, state, o, child, level + 1, step.p1[rows, cols], step.theta[rows, cols]
+        )
+        cand = self.candidates(state, o, nxt, child, level + 1)
+        sub = None if feats is None else [f.index_select(0, torch.from_numpy(child)) for f in feats]
+        v, h_next = self.model.value(cand, h[torch.from_numpy(rows), torch.from_numpy(cols)], sub)
+        q_next = self._action_values(nxt, v)
+        if depth > 2:
+            q_next = self._search(sim, state, o, feats, child, level + 1, nxt, q_next, h_next,
+                                  depth - 1)  # fmt: skip
+        best = q_next.max(axis=1)
+        ret = step.reward[rows, cols] + self.gamma_step * np.where(
+            step.terminal[rows, cols], 0.0, best
+        )
+        score = np.full_like(q, -np.inf)
+        score[rows, cols] = np.where(np.isfinite(q[rows, cols]), ret, -np.inf)
+        stuck = ~np.isfinite(score).any(axis=1)
+        score[stuck] = q[stuck]
+        return score
+
     def explore_mask(self, q: np.ndarray) -> np.ndarray | None:
-        """With ``avoid_known_obstacles``, exploration draws from the actions left in."""
-        return np.isfinite(q) if self.cfg.avoid_known_obstacles else None
+        """With ``avoid_known_obstacles``, exploration draws from the actions left in (those
+        not meeting a known obstacle; with a deeper search also the ones it left out)."""
+        if not self.cfg.avoid_known_obstacles:
+            return None
+        return ~self.last_obstacle_hit if self.last_obstacle_hit is not None else np.isfinite(q)
 
 
 def _visible_first(obs: dict[str, np.ndarray]) -> np.ndarray:
