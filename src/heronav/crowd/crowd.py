@@ -183,6 +183,17 @@ class Crowd:
         """Live ``(E,)`` layout index of every env into the obstacle batch's sets."""
         return self._env_layout
 
+    @property
+    def max_speeds(self) -> np.ndarray:
+        """Live maximum speeds. The obstacles each agent considers were packed for the speeds
+        given at construction: raising one above them may leave obstacles out of its range."""
+        return self._view(self._agent_f[..., 1])
+
+    @property
+    def pref_speeds(self) -> np.ndarray:
+        """Live preferred speeds (the preferred velocity is ``g - p`` scaled down to them)."""
+        return self._view(self._agent_f[..., 2])
+
     def step_checked(self, n_steps: int = 1) -> None:
         """:meth:`step` after checking the live arrays (finite state, layout indices in range)."""
         if not np.all(np.isfinite(self._state[:3])):

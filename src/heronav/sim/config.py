@@ -78,6 +78,11 @@ class CrowdConfig(ConfigBase):
     """Added to every radius in the ORCA solve (CrowdNav's +0.01)."""
     v_pref: float = bounded(1.0, 0.0)
     """Preferred and maximum speed (m/s)."""
+    v_pref_range: tuple[float, ...] | None = None
+    """``(lo, hi)``: each pedestrian's preferred and maximum speed is drawn uniformly in
+    ``[lo, hi]`` m/s at every reset (after every other draw of the reset), instead of
+    ``v_pref`` for all; ``v_pref`` still scales the ``crowd`` scenario's start noise
+    (docs/decisions.md "Pedestrian speeds")."""
     nash: bool = True
     """Nash split of avoidance effort (Eq. 3-4) from persistent personalities; False: ORCA 0.5."""
     personality_seed: int = 0
@@ -90,6 +95,18 @@ class CrowdConfig(ConfigBase):
     """Layouts: the probability that a new goal is a semantic attractor (with a dwell time)."""
     contact_guard: bool = True
     """Use the crowd core's contact guard (docs/decisions.md)."""
+
+    def _validate(self) -> None:
+        r = self.v_pref_range
+        if r is not None and (len(r) != 2 or not 0.0 < r[0] <= r[1]):
+            raise ConfigError(
+                f"CrowdConfig.v_pref_range: {list(r)}, expected [lo, hi] with 0 < lo <= hi (m/s)"
+            )
+
+    @property
+    def max_speed(self) -> float:
+        """The fastest any pedestrian walks (m/s): ``v_pref``, or the top of ``v_pref_range``."""
+        return self.v_pref if self.v_pref_range is None else float(self.v_pref_range[1])
 
 
 @dataclass(frozen=True)

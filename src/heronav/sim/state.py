@@ -39,6 +39,7 @@ class WorldState:
         ped_wp: ``(E, N, K, 2)`` geodesic waypoints toward the goal (the goal last).
         ped_wp_n: ``(E, N)`` number of waypoints; ``ped_wp_i``: ``(E, N)`` the current one.
         ped_hist: ``(E, N, H + 1, 2)`` past positions, oldest first, current last.
+        ped_speed: ``(E, N)`` each pedestrian's preferred and maximum speed (m/s).
     """
 
     t: np.ndarray
@@ -56,6 +57,7 @@ class WorldState:
     ped_wp_n: np.ndarray
     ped_wp_i: np.ndarray
     ped_hist: np.ndarray
+    ped_speed: np.ndarray
 
     @classmethod
     def empty(cls, n_env: int, n_max: int, history: int = 8, n_wp: int = 8) -> WorldState:
@@ -77,6 +79,7 @@ class WorldState:
             ped_wp_n=np.ones((e, n), dtype=np.int64),
             ped_wp_i=np.zeros((e, n), dtype=np.int64),
             ped_hist=np.zeros((e, n, history + 1, 2)),
+            ped_speed=np.zeros((e, n)),
         )
 
     @property

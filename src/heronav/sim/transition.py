@@ -57,7 +57,7 @@ def kernel_params(cfg: EnvConfig) -> np.ndarray:
     p = np.zeros(N_PARAMS)
     p[P_DT] = cfg.dt_s
     p[P_ARRIVAL] = cfg.crowd.arrival_m
-    p[P_V_PREF] = cfg.crowd.v_pref
+    p[P_V_PREF] = cfg.crowd.max_speed
     p[P_GOAL_TOL] = cfg.robot.goal_tolerance_m
     p[P_MAX_STEPS] = cfg.max_steps
     rw = cfg.reward

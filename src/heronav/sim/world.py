@@ -226,7 +226,7 @@ class Simulator:
         self.orca_params = OrcaParams(time_step=cfg.dt_s)
         crowd = cfg.crowd
         self._obstacle_range = obstacle_range(
-            self.orca_params, [crowd.v_pref], [crowd.radius_m + crowd.orca_safety_m]
+            self.orca_params, [crowd.max_speed], [crowd.radius_m + crowd.orca_safety_m]
         )
         self.segments, self.segment_offsets = pack_segments(self._segs)
         # A single env loads its pool's layouts as it draws them, or all at its first layout
@@ -367,6 +367,7 @@ class Simulator:
         state.ped_wp_n[e] = 1
         state.ped_wp_i[e] = 0
         state.robot_vel[e] = 0.0
+        state.ped_speed[e] = cfg.crowd.v_pref
         if self.replay is not None:
             state.ped_hist[e] = 0.0
             self.replay.reset_env(state, e, rng, scene=layout, n_humans=n)
@@ -424,6 +425,9 @@ class Simulator:
             for i, (wp, dwell) in enumerate(routes):
                 state.set_route(e, i, wp, dwell)
         state.ped_hist[e] = state.ped_pos[e][:, None, :]
+        if cfg.crowd.v_pref_range is not None:  # drawn last: the other draws stay as they were
+            lo, hi = cfg.crowd.v_pref_range
+            state.ped_speed[e] = rng.uniform(lo, hi, self.n_max)
 
     # ------------------------------------------------------------------ transition
 
@@ -452,7 +456,7 @@ class Simulator:
                 state.ped_pos,
                 state.ped_pos,
                 radii=cfg.crowd.radius_m + cfg.crowd.orca_safety_m,
-                max_speeds=cfg.crowd.v_pref,
+                max_speeds=cfg.crowd.max_speed,
                 obstacles=obstacles,
                 params=self.orca_params,
                 responsibility=resp,
@@ -515,6 +519,9 @@ class Simulator:
             cvel,
             crowd.goals,
         )
+        if self.cfg.crowd.v_pref_range is not None:  # each pedestrian's own speed
+            crowd.max_speeds[...] = s.ped_speed
+            crowd.pref_speeds[...] = s.ped_speed
         crowd.step()
         todo = np.empty((ne, n), dtype=bool)
         n_todo, events = self._after_crowd(
