@@ -1,9 +1,9 @@
 # IR-RE3-l in furnished layouts (paper Table 1 "IR-RE3-l"): SG-D3QN with the RE3 intrinsic reward (beta 0.1, k 3; no epsilon-greedy, as IR), with the 6.4 m local window.
-# The env, imitation and RL budget of configs/hero-l-env.yaml. `heronav train --config configs/ir-re3-l-env.yaml`
+# The env, imitation and RL budget of configs/hero-v2-l-env.yaml (the density mix). `heronav train --config configs/ir-re3-l-env.yaml`
 env:
   action: discrete
   reward: {time_penalty_mode: constant}  # docs/decisions.md "Time penalty"
-  scenario: {kind: crowd+env, split: train, n_humans: 10, humans_per_m2: 0.2, max_humans: 20}
+  scenario: {kind: crowd+env, split: train, n_humans: 10, humans_per_m2_mix: [0.05, 0.1, 0.2], max_humans: 20}
   observation: {local_map: false}
 method: ir-re3
 graph:

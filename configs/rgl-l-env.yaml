@@ -1,9 +1,9 @@
 # RGL-l in furnished layouts (paper Table 1 "RGL-l"): relational graph value network, RGL's d = 2, w = 2 value planning, with the 6.4 m local window.
-# The env, imitation and RL budget of configs/hero-l-env.yaml. `heronav train --config configs/rgl-l-env.yaml`
+# The env, imitation and RL budget of configs/hero-v2-l-env.yaml (the density mix). `heronav train --config configs/rgl-l-env.yaml`
 env:
   action: discrete
   reward: {time_penalty_mode: constant}  # docs/decisions.md "Time penalty"
-  scenario: {kind: crowd+env, split: train, n_humans: 10, humans_per_m2: 0.2, max_humans: 20}
+  scenario: {kind: crowd+env, split: train, n_humans: 10, humans_per_m2_mix: [0.05, 0.1, 0.2], max_humans: 20}
   observation: {local_map: false}
 method: rgl
 graph:

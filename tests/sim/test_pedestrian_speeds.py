@@ -63,3 +63,24 @@ def test_speeds_are_seeded():
 def test_bad_speed_ranges_are_refused(bad):
     with pytest.raises(ConfigError, match="CrowdConfig.v_pref_range"):
         crowd_preset(5).replace(crowd={"v_pref_range": bad})
+
+
+def test_a_density_mix_draws_each_episodes_cap_from_its_values():
+    """``humans_per_m2_mix``: each episode's crowd is capped by one of the mix's densities."""
+    mix = (0.05, 0.1, 0.2)
+    base = EnvConfig(scenario={"split": "train", "n_humans": 10, "max_humans": 20})
+    cfg = base.replace(scenario={"humans_per_m2_mix": list(mix)})
+    sim = Simulator(cfg, 1)
+    st = sim.new_state()
+    rng = np.random.default_rng(0)
+    seen = set()
+    for _ in range(40):
+        sim.reset_env(st, 0, rng)
+        area = sim.layout(int(st.layout[0])).free_area_m2
+        caps = {min(10, round(d * area)) for d in mix}
+        n = int(st.ped_active[0].sum())
+        assert n in caps
+        seen |= {d for d in mix if min(10, round(d * area)) == n}
+    assert seen == set(mix)
+    with pytest.raises(ConfigError, match="humans_per_m2_mix"):
+        base.replace(scenario={"humans_per_m2_mix": [0.1, 0.0]})

@@ -8,10 +8,11 @@ method has one run per training seed; a run without a checkpoint is *missing* an
 command that would produce it, so that nothing is left out silently and nothing is filled in.
 
 The shipped crowd+env HERO models read the whole layout's geodesic distance field
-(``goal_distance: geodesic``), so they are ``HERO-k``; HERO-l and HERO-g under the v2
-information sets need retraining. Beside each HERO row with a chosen run, ``HERO+`` is the same
-model deciding with a deeper search (:data:`SEARCH`, a decision-time variant: no training of
-its own, so it has the chosen seed's run only).
+(``goal_distance: geodesic``), so they are ``HERO-k`` (trained at 0.2 per m²); HERO-l, HERO-g
+and HERO-k under the v2 information sets, trained on the protocol's density mix, are the
+``configs/hero-v2-{l,g,k}-env.yaml`` runs. Beside each HERO row with a chosen run, ``HERO+``
+is the same model deciding with a deeper search (:data:`SEARCH`, a decision-time variant: no
+training of its own, so it has the chosen seed's run only).
 """
 
 from __future__ import annotations
@@ -95,10 +96,6 @@ def _hero_runs(stem: str, runs_dir: Path, kind: str = "hero") -> tuple[Run, ...]
     return tuple(out)
 
 
-def _missing(name: str, suffix: str, what: str) -> Method:
-    return Method(name, suffix, True, tuple(Run(s, None, what) for s in SEEDS))
-
-
 def searched(m: Method) -> Method | None:
     """``HERO+`` of a HERO row: its chosen run's model with :data:`SEARCH` (None without a
     chosen run that has a checkpoint)."""
@@ -130,8 +127,9 @@ def methods(setting: str, *, table: int, runs_dir: str | Path = RUNS_DIR) -> tup
         hero = (
             learned("HERO", "k", "hero-l-env", note="local map"),
             learned("HERO", "k", "hero-g-env", note="cumulative map"),
-            _missing("HERO", "l", "retraining HERO under the v2 -l information set"),
-            _missing("HERO", "g", "retraining HERO under the v2 -g information set"),
+            learned("HERO", "l", "hero-v2-l-env"),
+            learned("HERO", "g", "hero-v2-g-env"),
+            learned("HERO", "k", "hero-v2-k-env", note="density mix"),
         )
         suffixes = ("l", "g")
     names = ("rgl",) if table == 2 else BASELINES

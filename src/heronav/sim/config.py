@@ -130,6 +130,10 @@ class ScenarioConfig(ConfigBase):
     per-episode size (``reset_env(n_humans=...)``, ``options["n_humans"]``) is not capped.
     0.2 puts ORCA* on the paper's Table 1 SR (DESIGN.md "Benchmark protocol"; docs/env.md
     "Calibration")."""
+    humans_per_m2_mix: tuple[float, ...] = ()
+    """``crowd+env``: when given, each episode's cap per m² is drawn uniformly from these
+    values (drawn after the layout), instead of ``humans_per_m2``: the training mix of the
+    protocol's densities (DESIGN.md "Benchmark protocol (v2)")."""
     max_humans: int = bounded(20, 1)
     """Padding of the pedestrian arrays (fixed observation shapes); n_humans <= max_humans."""
     circle_radius_m: float = bounded(4.0, 0.1)
@@ -174,6 +178,11 @@ class ScenarioConfig(ConfigBase):
             )
         if self.max_geodesic_m < self.min_geodesic_m:
             raise ConfigError("ScenarioConfig.max_geodesic_m: must be >= min_geodesic_m")
+        if any(not d > 0 for d in self.humans_per_m2_mix):
+            raise ConfigError(
+                f"ScenarioConfig.humans_per_m2_mix: {list(self.humans_per_m2_mix)}, expected "
+                "densities > 0 (per m²)"
+            )
         if self.kind == "dataset" and self.min_geodesic_m <= 0:
             raise ConfigError("ScenarioConfig.min_geodesic_m: must be > 0 for 'dataset'")
         if self.kind == "crowd+env" and not self.split and not self.layouts:

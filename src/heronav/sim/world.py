@@ -350,8 +350,8 @@ class Simulator:
             layout: pool index or name: a layout (``crowd+env``) or a scene (``dataset``);
                 default drawn uniformly from the pool.
             n_humans: crowd size (default: the config's ``n_humans``, in a layout capped by
-                ``humans_per_m2``; an explicit size is not capped); ``dataset``: the most
-                pedestrians replayed (:mod:`heronav.sim.replay`).
+                ``humans_per_m2`` or a density of ``humans_per_m2_mix``; an explicit size is not
+                capped); ``dataset``: the most pedestrians replayed (:mod:`heronav.sim.replay`).
         """
         cfg = self.cfg
         n = cfg.scenario.n_humans if n_humans is None else int(n_humans)
@@ -408,8 +408,12 @@ class Simulator:
                     )
             state.layout[e] = li
             lay = self.layout(li)
-            if n_humans is None and cfg.scenario.humans_per_m2 > 0:
-                n = min(n, round(cfg.scenario.humans_per_m2 * lay.free_area_m2))
+            if n_humans is None:
+                density, mix = cfg.scenario.humans_per_m2, cfg.scenario.humans_per_m2_mix
+                if mix:
+                    density = mix[int(rng.integers(len(mix)))]
+                if density > 0:
+                    n = min(n, round(density * lay.free_area_m2))
             start, goal, pos, routes = layout_episode(lay, rng, cfg, n)
             n = len(pos)
             d = goal - start
