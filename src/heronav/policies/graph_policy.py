@@ -217,9 +217,14 @@ class MapEncoder(nn.Module):
         return torch.stack((dx, dy, torch.sqrt(dx * dx + dy * dy)), dim=1)
 
     def forward(self, maps: torch.Tensor, goal_rel: torch.Tensor) -> torch.Tensor:
-        """``maps [B, C, S, S]`` (0/1), ``goal_rel [B, 2]`` metres from the window centre."""
+        """``maps [B, C, S, S]`` (0/1), ``goal_rel [B, 2]`` metres from the window centre.
+
+        The layers run channels-last: CPU convolution and pooling kernels are about twice as
+        fast in that layout at these sizes (``[64, 19, 16, 16]``, forward and backward), the
+        same function to float rounding."""
         x = maps.float()
         x = torch.cat((x, self.goal_field(goal_rel.to(x.dtype), x.shape[-1])), dim=1)
+        x = x.contiguous(memory_format=torch.channels_last)
         return self.out(self.conv(x).flatten(1))
 
 
