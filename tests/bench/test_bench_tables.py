@@ -142,4 +142,5 @@ def test_the_dataset_table_runs_the_crowd_models_on_the_recordings(bench_cache, 
     assert ok == [["ORCA*-k", "", "", "ok"], ["HERO-l", "1", "1", "ok"]]
     meta = json.loads((tmp_path / "tables.json").read_text())
     hero = next(r for r in meta["runs"] if r["method"] == "HERO-l" and r["kind"])
-    assert hero["checkpoint"] == str(shipped_checkpoint("crowd", "l"))
+    assert hero["checkpoint"] == "heronav/policies/weights/hero-l-crowd.pt"
+    assert hero["options"] == {}

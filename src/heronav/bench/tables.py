@@ -547,7 +547,8 @@ def metadata(results: Sequence[RunResult], args: dict[str, Any]) -> dict[str, An
                 "seed": r.run.seed,
                 "chosen": r.run.chosen,
                 "kind": None if r.run.spec is None else r.run.spec.kind,
-                "checkpoint": None if r.run.spec is None else r.run.spec.checkpoint,
+                "checkpoint": None if r.run.spec is None else portable_path(r.run.spec.checkpoint),
+                "options": None if r.run.spec is None else dict(r.run.spec.options),
                 "checkpoint_sha256": r.extra.get("checkpoint_sha256") or None,
                 "source": r.source if r.rows is not None else "missing",
                 "seconds": round(r.seconds, 1),
@@ -565,6 +566,22 @@ def metadata(results: Sequence[RunResult], args: dict[str, Any]) -> dict[str, An
         "arguments": args,
         "runs": runs,
     }
+
+
+def portable_path(path: str | None) -> str | None:
+    """A checkpoint's path as ``tables.json`` records it: inside the package as
+    ``heronav/...`` (the shipped weights), under the working directory relative to it, else
+    as given; so that a table made on one machine names no folder of it."""
+    if path is None:
+        return None
+    import heronav
+
+    p = Path(path).resolve()
+    for root, prefix in ((Path(heronav.__file__).resolve().parent, "heronav"), (Path.cwd(), "")):
+        if p.is_relative_to(root):
+            rel = p.relative_to(root).as_posix()
+            return f"{prefix}/{rel}" if prefix else rel
+    return str(path)
 
 
 def _json_num(v: Any) -> Any:
