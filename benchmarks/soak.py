@@ -315,8 +315,7 @@ class SoakReport:
     steps_by: Counter = field(default_factory=Counter)  # (cell label, policy) -> env steps
     episodes_by: Counter = field(default_factory=Counter)
     outcomes: Counter = field(default_factory=Counter)
-    rss: list[tuple[int, float]] = field(default_factory=list)  # (env steps, MiB)
-    memory: list[MemoryReading] = field(default_factory=list)  # the readings of ``rss``, split
+    memory: list[MemoryReading] = field(default_factory=list)  # the memory readings
     incidents: list[str] = field(default_factory=list)  # the first few geometric findings
     build_s: float = 0.0
     warm_steps: int = 0  # env steps of the warm-up pass (``--warm-layouts``), not in ``steps``
@@ -327,18 +326,22 @@ class SoakReport:
     n_layouts: int = 0  # distinct layouts of the pools
 
     @property
+    def rss(self) -> list[tuple[int, float]]:
+        """``(env steps, MiB)`` of every reading's total."""
+        return [(m.steps, m.rss_mib) for m in self.memory]
+
+    @property
     def layouts_seen(self) -> set[str]:
         """The distinct layouts stepped in (open space not counted)."""
         return {name for _, _, name in self.pairs_seen if name != OPEN_SPACE}
 
     def read_memory(self) -> MemoryReading:
-        """A memory reading now, at the current step count (also appended to ``rss``)."""
+        """A memory reading now, at the current step count (appended to ``memory``)."""
         total, anon, file = memory_mib()
         reading = MemoryReading(
             self.steps, total, anon, file, len(self.layouts_seen), len(self.pairs_seen)
         )
         self.memory.append(reading)
-        self.rss.append((self.steps, total))
         return reading
 
     def warm_reading(self) -> MemoryReading | None:
